@@ -43,26 +43,45 @@ PHASE_SHORT = {
     "output": "out",
 }
 
-# The benchmark set. `end_time` is the simulated end time (from t = 0). The headline case is the
-# dam break of issue 4 (1 m x 2 m column, 4 m x 3 m tank); its end time is kept short so that
-# the finest run stays under about 2 minutes on a 2-core machine.
+# The benchmark set. `end_time` is the simulated end time (from t = 0).
+# - The scaling cases run a few steps from rest at three spacings about 4x (2D) and 8x (3D) apart
+#   in particle count, up to 320 000 (2D dam break) and 1 000 000 (3D) fluid particles: their
+#   cost per particle-step is that of the first steps (max_dt-capped, near-hydrostatic flow).
+# - The headline case (issue 4) is the 1 m x 2 m dam break simulated over the issue's full 0-1 s,
+#   with 2 threads, at 0.02 and 0.01 m (0.005 m would take most of an hour here).
 FULL = {
     "cases": [
         {
             "key": "dambreak_headline_2d",
             "file": "bench/cases/dambreak_headline_2d.toml",
-            "headline": True,
-            "spacings": [0.04, 0.02, 0.01],
-            "end_time": 0.2,
+            "headline": False,
+            "spacings": [0.01, 0.005, 0.0025],
+            "end_time": 0.02,
             "threads": [1, 2],
         },
         {
-            "key": "dambreak_small_3d",
+            "key": "flume_2d",
+            "file": "examples/nakao2011/flume_2d.toml",
+            "headline": False,
+            "spacings": [0.01, 0.005, 0.0025],
+            "end_time": 0.02,
+            "threads": [1, 2],
+        },
+        {
+            "key": "dambreak_3d",
             "file": "bench/cases/dambreak_small_3d.toml",
             "headline": False,
-            "spacings": [0.045, 0.03, 0.02],
-            "end_time": 0.05,
+            "spacings": [0.015, 0.0075, 0.00375],
+            "end_time": 0.01,
             "threads": [1, 2],
+        },
+        {
+            "key": "dambreak_headline_2d_0_1s",
+            "file": "bench/cases/dambreak_headline_2d.toml",
+            "headline": True,
+            "spacings": [0.02, 0.01],
+            "end_time": 1.0,
+            "threads": [2],
         },
     ],
     "stream_threads": [1, 2],
@@ -321,6 +340,9 @@ def one_run(root, isph, case, spacing, threads, outdir):
         "total_phases_s": timing.get("total_phases_s"),
         "per_particle_step_s_summary": timing.get("per_particle_step_s"),
         "mass_relative_change": s.get("mass", {}).get("relative_change"),
+        "ppe_matrix_pass_s": timing.get("ppe_matrix_pass_s"),
+        "ppe_matrix_bytes": timing.get("ppe_matrix_bytes"),
+        "ppe_matrix_bandwidth_GB_s": timing.get("ppe_matrix_bandwidth_GB_s"),
     })
     ps = steps * fluid
     pst = steps * total
@@ -477,9 +499,26 @@ def render(res, results_rel):
                 L.append(f"| {r['threads']} | {r['best_gb_s']:.2f} | {r['median_s']:.4f} | "
                          f"{r['best_s']:.4f} | {r['loadavg']:.2f} |")
         L.append("")
-        L.append("The PPE solve's achieved bandwidth as a fraction of this (issue 4) is not computed: "
-                 "`summary.json` does not report the number of matrix non-zeros, so the bytes the "
-                 "sparse products move are not known to the harness.")
+        best = {r["threads"]: r["best_gb_s"] for r in st["runs"] if "best_gb_s" in r}
+        bw = [r for r in runs if r.get("ppe_matrix_bandwidth_GB_s")]
+        if bw:
+            L.append("")
+            L.append("**The PPE's sparse-matrix passes against it.** isph times every pass over a "
+                     "sparse matrix inside the PPE solve (Krylov products, residuals, AMG smoother "
+                     "sweeps, restrictions and prolongations) and counts the bytes each must move at "
+                     "least (values and column indices once, offsets, the vectors once each; "
+                     "`timing.ppe_matrix_*` in `summary.json`). Their ratio is a lower bound of "
+                     "the achieved bandwidth. Matrices smaller than the last-level cache can beat "
+                     "STREAM's 2 GiB arrays.")
+            L.append("")
+            L.append("| case | dp (m) | threads | PPE matrix bytes (GB) | in passes (s) | of the PPE solve | GB/s | of STREAM, same threads |")
+            L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
+            for r in bw:
+                solve = r["phase_s"].get("ppe_solve")
+                frac = (r["ppe_matrix_bandwidth_GB_s"] / best[r["threads"]]) if r["threads"] in best else None
+                L.append(f"| {r['case']} | {r['spacing_m']:g} | {r['threads']} | {r['ppe_matrix_bytes'] / 1e9:.3g} | "
+                         f"{r['ppe_matrix_pass_s']:.2f} | {f(solve and 100 * r['ppe_matrix_pass_s'] / solve, '{:.0f}')} % | "
+                         f"{r['ppe_matrix_bandwidth_GB_s']:.1f} | **{f(frac and 100 * frac, '{:.0f}')} %** |")
     else:
         L.append(f"Not measured: {st.get('error', 'no result')}.")
     L.append("")
@@ -491,8 +530,7 @@ def render(res, results_rel):
         L.append("### Headline: 2D dam break, 1 m x 2 m column in a 4 m x 3 m tank")
         L.append("")
         L.append(f"Case `{case['case_file']}`, simulated from 0 to {case['end_time_requested_s']} s "
-                 "(shortened so that the finest run stays near 2 minutes here; the issue's "
-                 "reference figures are for 0-1 s).")
+                 "(the issue's reference figures are for 0-1 s, 2 threads).")
         L.append("")
         L.append("| dp (m) | threads | fluid particles | steps | simulated s | wall s | **wall s per simulated s** |")
         L.append("|---:|---:|---:|---:|---:|---:|---:|")
@@ -625,9 +663,8 @@ def render(res, results_rel):
     # Targets
     L.append("### Issue 4's targets, at the sizes run here")
     L.append("")
-    L.append("The issue sets its targets at 300 000 (2D) and 1 000 000 (3D) particles; these runs are "
-             "far smaller (kept short for a shared 2-core machine), so the rows below say where "
-             "isph stands at small sizes, not whether the targets are met.")
+    L.append("Each row is taken from this invocation's runs; the scaling runs are a few steps from "
+             "rest, so their PPE iteration counts are those of a near-hydrostatic flow.")
     L.append("")
     L.append("| target | measured here |")
     L.append("|---|---|")
@@ -644,13 +681,18 @@ def render(res, results_rel):
         fin = max(chk, key=lambda r: r["particles_total"])
         L.append(f"| `isph check` predicts the peak within 15 % | largest run ({fin['case']} {fin['spacing_m']:g} m): "
                  f"estimate / peak = {fin['predicted_over_peak']:.2f} |")
-    L.append("| 2 threads >= 1.7x faster than 1 (on the 2D flume case) | flume case not run; " +
+    L.append("| 2 threads >= 1.7x faster than 1 (on the 2D flume case) | " +
              (", ".join(f"{s['case']} {s['spacing_m']:g} m: {s['speedup_2_over_1']:.2f}" for s in d["speedup"]) or "–") + " |")
-    L.append("| PPE sparse products >= 50 % of STREAM | not measured (no non-zero count in `summary.json`) |")
+    st_best = {r["threads"]: r["best_gb_s"] for r in (res.get("stream") or {}).get("runs", []) if "best_gb_s" in r}
+    bwr = [r for r in runs if r.get("ppe_matrix_bandwidth_GB_s") and r["threads"] in st_best]
+    if bwr:
+        big = max(bwr, key=lambda r: (r["threads"], r.get("ppe_matrix_bytes") or 0, r["particles_total"]))
+        L.append(f"| PPE sparse products >= 50 % of STREAM | largest 2-thread run ({big['case']} {big['spacing_m']:g} m): "
+                 f"{100 * big['ppe_matrix_bandwidth_GB_s'] / st_best[big['threads']]:.0f} % (lower bound, table above) |")
+    else:
+        L.append("| PPE sparse products >= 50 % of STREAM | not measured |")
     L.append("")
-    L.append("Not covered yet by the harness: the 2D flume case (no flume case file in the repository), "
-             "runs up to 300 000 / 1 000 000 particles, and the PPE solve's achieved bandwidth. The "
-             "comparison of preconditioners is `bench/run --ppe-solvers` (section \"PPE "
+    L.append("The comparison of preconditioners is `bench/run --ppe-solvers` (section \"PPE "
              "preconditioners\" below).")
     return "\n".join(L)
 

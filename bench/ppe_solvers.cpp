@@ -3,7 +3,7 @@
 // candidates of Debian's libraries (ViennaCL 1.7.1, hypre 2.26 BoomerAMG), and print one JSON
 // line per (system, solver): iterations, setup and solve seconds. Not a test; it measures.
 //
-//   ppe_solvers [--repeat N] [--no-warm] [--only SOLVER]... FILE...
+//   ppe_solvers [--repeat N] [--no-warm] [--method bicgstab|gmres] [--only SOLVER]... FILE...
 //   ppe_solvers --amg-profile FILE...   isph's AMG hierarchy: levels, complexity, set-up parts
 //
 // isph's preconditioners are run from the warm start stored in the file (the previous step's
@@ -56,6 +56,7 @@ struct Result
     int iterations = 0;
     double setup = 0, solve = 0, residual = 0;
     bool converged = false;
+    double initial = -1; ///< ||b - A x0|| / ||b|| (isph's solvers only; -1 = not reported)
 };
 
 void print(const std::string& file, const linsolve::LinearSystem& s, const std::string& solver,
@@ -63,23 +64,28 @@ void print(const std::string& file, const linsolve::LinearSystem& s, const std::
 {
     std::printf("{\"file\": \"%s\", \"rows\": %lld, \"nonzeros\": %lld, \"solver\": \"%s\", "
                 "\"warm_start\": %s, \"iterations\": %d, \"setup_s\": %.6g, \"solve_s\": %.6g, "
-                "\"final_residual\": %.3e, \"converged\": %s}\n",
+                "\"initial_residual\": %.3e, \"final_residual\": %.3e, \"converged\": %s}\n",
                 file.c_str(), static_cast<long long>(s.a.rows),
                 static_cast<long long>(s.a.nonzeros()), solver.c_str(), warm ? "true" : "false",
-                r.iterations, r.setup, r.solve, r.residual, r.converged ? "true" : "false");
+                r.iterations, r.setup, r.solve, r.initial, r.residual,
+                r.converged ? "true" : "false");
     std::fflush(stdout);
 }
+
+/// Krylov method of isph's own solvers (--method).
+std::string krylov_method = "bicgstab";
 
 Result run_isph(const linsolve::LinearSystem& s, const std::string& preconditioner, bool warm)
 {
     linsolve::SolverControl control;
     control.preconditioner = preconditioner;
+    control.method = krylov_method;
     std::vector<Real> x = warm ? s.x0 : std::vector<Real>(s.b.size(), 0.0);
     const double t0 = now();
     const auto report = linsolve::solve(s.a, s.b, x, control);
     const double total = now() - t0;
-    return {report.iterations, report.setup_seconds, total - report.setup_seconds,
-            report.final_residual, report.converged};
+    return {report.iterations,     report.setup_seconds, total - report.setup_seconds,
+            report.final_residual, report.converged,     report.initial_residual};
 }
 
 /// Relative true residual ||b - A x|| / ||b||.
@@ -283,7 +289,9 @@ int main(int argc, char** argv)
     for (int i = 1; i < argc; ++i)
     {
         const std::string arg = argv[i];
-        if (arg == "--repeat" && i + 1 < argc)
+        if (arg == "--method" && i + 1 < argc)
+            krylov_method = argv[++i];
+        else if (arg == "--repeat" && i + 1 < argc)
             repeat = std::max(1, std::atoi(argv[++i]));
         else if (arg == "--amg-profile")
             profile = true;

@@ -256,6 +256,7 @@ public:
             max_speed_ = report.max_speed;
             ppe_iterations_sum_ += report.solver.iterations;
             ppe_iterations_max_ = std::max(ppe_iterations_max_, report.solver.iterations);
+            ppe_traffic_ += report.solver.matrix_traffic;
             check_state(steps_, t_, report);
             if (t_ >= next_series_ - 1e-9 * config_.series_interval || t_ >= end - 1e-12)
             {
@@ -1134,6 +1135,13 @@ private:
             total += scheme_.phase_seconds()[p];
         }
         timing["total_phases_s"] = total;
+        // Sparse-matrix passes inside the PPE solves (part of ppe_solve_s) and the bytes they
+        // must move at least (linsolve/csr_matrix.hpp): their ratio is a lower bound of the
+        // bandwidth the solve achieves. Like the phase times, these cover this process only.
+        timing["ppe_matrix_pass_s"] = ppe_traffic_.seconds;
+        timing["ppe_matrix_bytes"] = ppe_traffic_.bytes;
+        timing["ppe_matrix_bandwidth_GB_s"] =
+            ppe_traffic_.seconds > 0 ? ppe_traffic_.bytes / ppe_traffic_.seconds / 1e9 : 0.0;
         timing["per_particle_step_s"] =
             steps > 0 ? wall / (double(steps) * std::max<Index>(1, ps.n_fluid)) : 0.0;
         j["timing"] = timing;
@@ -1170,6 +1178,7 @@ private:
     nlohmann::json peaks_ = nlohmann::json::object();
     std::int64_t ppe_iterations_sum_ = 0;
     int ppe_iterations_max_ = 0;
+    linsolve::MatrixTraffic ppe_traffic_; ///< this process's PPE matrix passes (not checkpointed)
     std::int64_t removed_total_ = 0;
     std::int64_t initial_fluid_ = 0;
     Real initial_mass_ = 0;

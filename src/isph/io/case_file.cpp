@@ -913,7 +913,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.free_surface_threshold = real(pp, "free_surface_threshold", open_interval(0, 1), "", 0.95);
     c.tolerance = real(pp, "tolerance", left_open(0, 1e-2), "", 1e-8);
     c.max_iterations = integer(pp, "max_iterations", 1, 1000000, 2000);
-    c.solver = choice(pp, "solver", {"bicgstab"}, std::string("bicgstab"));
+    c.solver = choice(pp, "solver", {"bicgstab", "gmres"}, std::string("bicgstab"));
     c.preconditioner =
         choice(pp, "preconditioner", {"none", "jacobi", "ilu0", "amg"}, std::string("amg"));
     c.pressure_gradient =

@@ -38,7 +38,7 @@ constexpr int fallback_sweeps = 20;
 
 template <class F> void for_each_index(Index n, F&& f)
 {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
     for (Index i = 0; i < n; ++i)
         f(i);
 }
@@ -53,94 +53,153 @@ Real safe_pivot(Real d)
     return (std::isfinite(d) && d != 0) ? d : Real(1);
 }
 
-/// C = A B (Gustavson, two passes; each row on one thread, entries in order of first
-/// appearance, sums in storage order: thread-count independent).
-CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
+/// Per-thread scratch of the row builders: for each column, the row that last touched it and
+/// where that entry sits in the thread's buffer.
+struct RowScratch
+{
+    std::vector<Index> mark, pos;
+    std::vector<Index> cols;
+    std::vector<Real> values;
+};
+
+/// A CSR matrix built row by row in one pass: row(i, scratch) appends row i's entries to
+/// scratch.cols / scratch.values. Each thread builds a fixed contiguous share of the rows into
+/// its own buffers, which are then copied into place, so the result does not depend on the
+/// thread count (a row is always computed by the same code in the same order). Replaces the
+/// count-then-fill two-pass form, which ran every row's loops twice.
+template <class RowFn>
+CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row)
 {
     CsrMatrix c;
-    c.rows = a.rows;
-    c.columns = b.columns;
-    c.offsets.assign(us(a.rows) + 1, 0);
-#pragma omp parallel
+    c.rows = rows;
+    c.columns = columns;
+    c.offsets.assign(us(rows) + 1, 0);
+    std::vector<RowScratch> scratch;
+    std::vector<Index> first_row;
+#pragma omp parallel if (expected_work >= parallel_min_work)
     {
-        std::vector<Index> mark(us(b.columns), -1);
-#pragma omp for schedule(static)
-        for (Index i = 0; i < a.rows; ++i)
+        int thread = 0, threads = 1;
+#ifdef _OPENMP
+        thread = omp_get_thread_num();
+        threads = omp_get_num_threads();
+#endif
+#pragma omp single
         {
-            Index count = 0;
-            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-            {
-                const Index k = a.cols[us(p)];
-                for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
-                {
-                    const Index j = b.cols[us(q)];
-                    if (mark[us(j)] != i)
-                    {
-                        mark[us(j)] = i;
-                        ++count;
-                    }
-                }
-            }
-            c.offsets[us(i) + 1] = count;
+            scratch.resize(us(threads));
+            first_row.resize(us(threads) + 1);
+            for (int t = 0; t <= threads; ++t)
+                first_row[us(t)] = rows * t / threads;
         }
-    }
-    for (Index i = 0; i < a.rows; ++i)
-        c.offsets[us(i) + 1] += c.offsets[us(i)];
-    c.cols.resize(us(c.offsets.back()));
-    c.values.resize(us(c.offsets.back()));
-#pragma omp parallel
-    {
-        std::vector<Index> mark(us(b.columns), -1);
-        std::vector<Index> pos(us(b.columns), 0);
-#pragma omp for schedule(static)
-        for (Index i = 0; i < a.rows; ++i)
+        RowScratch& own = scratch[us(thread)];
+        own.mark.assign(us(columns), -1);
+        own.pos.assign(us(columns), 0);
+        for (Index i = first_row[us(thread)]; i < first_row[us(thread) + 1]; ++i)
         {
-            Index next = c.offsets[us(i)];
-            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-            {
-                const Index k = a.cols[us(p)];
-                const Real v = a.values[us(p)];
-                for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
-                {
-                    const Index j = b.cols[us(q)];
-                    if (mark[us(j)] != i)
-                    {
-                        mark[us(j)] = i;
-                        pos[us(j)] = next;
-                        c.cols[us(next)] = j;
-                        c.values[us(next)] = v * b.values[us(q)];
-                        ++next;
-                    }
-                    else
-                        c.values[us(pos[us(j)])] += v * b.values[us(q)];
-                }
-            }
+            const Index before = static_cast<Index>(own.cols.size());
+            row(i, own);
+            c.offsets[us(i) + 1] = static_cast<Index>(own.cols.size()) - before;
         }
+#pragma omp barrier
+#pragma omp single
+        {
+            for (Index i = 0; i < rows; ++i)
+                c.offsets[us(i) + 1] += c.offsets[us(i)];
+            c.cols.resize(us(c.offsets.back()));
+            c.values.resize(us(c.offsets.back()));
+        }
+        const Index at = c.offsets[us(first_row[us(thread)])];
+        std::copy(own.cols.begin(), own.cols.end(), c.cols.begin() + at);
+        std::copy(own.values.begin(), own.values.end(), c.values.begin() + at);
+        own = RowScratch{};
     }
     return c;
 }
 
-/// A^T (counting sort, sequential; columns ascending in each row of the result).
+/// C = A B (Gustavson; entries in order of first appearance, sums in storage order).
+CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
+{
+    return build_rows(a.rows, b.columns, a.nonzeros(),
+                      [&](Index i, RowScratch& s)
+                      {
+                          for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                          {
+                              const Index k = a.cols[us(p)];
+                              const Real v = a.values[us(p)];
+                              for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
+                              {
+                                  const Index j = b.cols[us(q)];
+                                  if (s.mark[us(j)] != i)
+                                  {
+                                      s.mark[us(j)] = i;
+                                      s.pos[us(j)] = static_cast<Index>(s.cols.size());
+                                      s.cols.push_back(j);
+                                      s.values.push_back(v * b.values[us(q)]);
+                                  }
+                                  else
+                                      s.values[us(s.pos[us(j)])] += v * b.values[us(q)];
+                              }
+                          }
+                      });
+}
+
+/// A^T, columns ascending in each row of the result. Counting sort with one histogram per
+/// thread over a fixed contiguous share of A's rows: entries of column c from thread t's rows
+/// go after those of threads < t, so the order is that of the sequential sort for any thread
+/// count.
 CsrMatrix transpose(const CsrMatrix& a)
 {
     CsrMatrix t;
     t.rows = a.columns;
     t.columns = a.rows;
     t.offsets.assign(us(a.columns) + 1, 0);
-    for (const Index c : a.cols)
-        ++t.offsets[us(c) + 1];
-    for (Index c = 0; c < a.columns; ++c)
-        t.offsets[us(c) + 1] += t.offsets[us(c)];
     t.cols.resize(a.cols.size());
     t.values.resize(a.values.size());
-    std::vector<Index> next(t.offsets.begin(), t.offsets.end() - 1);
-    for (Index r = 0; r < a.rows; ++r)
-        for (Index p = a.offsets[us(r)]; p < a.offsets[us(r) + 1]; ++p)
+    std::vector<std::vector<Index>> next;
+    std::vector<Index> first_row;
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+    {
+        int thread = 0, threads = 1;
+#ifdef _OPENMP
+        thread = omp_get_thread_num();
+        threads = omp_get_num_threads();
+#endif
+#pragma omp single
         {
-            const Index q = next[us(a.cols[us(p)])]++;
-            t.cols[us(q)] = r;
-            t.values[us(q)] = a.values[us(p)];
+            next.resize(us(threads));
+            first_row.resize(us(threads) + 1);
+            for (int k = 0; k <= threads; ++k)
+                first_row[us(k)] = a.rows * k / threads;
         }
+        std::vector<Index>& count = next[us(thread)];
+        count.assign(us(a.columns), 0);
+        for (Index r = first_row[us(thread)]; r < first_row[us(thread) + 1]; ++r)
+            for (Index p = a.offsets[us(r)]; p < a.offsets[us(r) + 1]; ++p)
+                ++count[us(a.cols[us(p)])];
+#pragma omp barrier
+#pragma omp single
+        {
+            // Start of (column c, thread k): all of columns < c, then threads < k of column c.
+            Index total = 0;
+            for (Index c = 0; c < a.columns; ++c)
+            {
+                t.offsets[us(c)] = total;
+                for (int k = 0; k < threads; ++k)
+                {
+                    const Index n = next[us(k)][us(c)];
+                    next[us(k)][us(c)] = total;
+                    total += n;
+                }
+            }
+            t.offsets[us(a.columns)] = total;
+        }
+        for (Index r = first_row[us(thread)]; r < first_row[us(thread) + 1]; ++r)
+            for (Index p = a.offsets[us(r)]; p < a.offsets[us(r) + 1]; ++p)
+            {
+                const Index q = count[us(a.cols[us(p)])]++;
+                t.cols[us(q)] = r;
+                t.values[us(q)] = a.values[us(p)];
+            }
+    }
     return t;
 }
 
@@ -148,53 +207,48 @@ CsrMatrix transpose(const CsrMatrix& a)
 /// or the same holds in row j for i.
 CsrMatrix strength_graph(const CsrMatrix& a, Real theta)
 {
-    CsrMatrix s; // directed strong connections
-    s.rows = s.columns = a.rows;
-    s.offsets.assign(us(a.rows) + 1, 0);
-    s.cols.reserve(a.cols.size());
-    for (Index i = 0; i < a.rows; ++i)
-    {
-        Real max_off = 0;
-        for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-            if (a.cols[us(p)] != i && std::isfinite(a.values[us(p)]))
-                max_off = std::max(max_off, std::abs(a.values[us(p)]));
-        for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-        {
-            const Real v = std::abs(a.values[us(p)]);
-            if (a.cols[us(p)] != i && v > 0 && v >= theta * max_off)
-                s.cols.push_back(a.cols[us(p)]);
-        }
-        s.offsets[us(i) + 1] = static_cast<Index>(s.cols.size());
-    }
-    s.values.assign(s.cols.size(), 1.0);
+    // Directed strong connections (values unused: left zero).
+    const CsrMatrix s =
+        build_rows(a.rows, a.rows, a.nonzeros(),
+                   [&](Index i, RowScratch& out)
+                   {
+                       Real max_off = 0;
+                       for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                           if (a.cols[us(p)] != i && std::isfinite(a.values[us(p)]))
+                               max_off = std::max(max_off, std::abs(a.values[us(p)]));
+                       for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                       {
+                           const Real v = std::abs(a.values[us(p)]);
+                           if (a.cols[us(p)] != i && v > 0 && v >= theta * max_off)
+                           {
+                               out.cols.push_back(a.cols[us(p)]);
+                               out.values.push_back(0);
+                           }
+                       }
+                   });
     const CsrMatrix st = transpose(s);
     // Union of the rows of S and S^T (S^T rows are sorted; S rows are in A's order), without
     // the rows that have no strong connection of their own (Dirichlet rows: diagonal only).
     // Those stay isolated (left to the smoother, which solves them exactly): aggregated with
     // their neighbours they would tie the coarse correction to a value the row already fixes.
-    CsrMatrix g;
-    g.rows = g.columns = a.rows;
-    g.offsets.assign(us(a.rows) + 1, 0);
-    g.cols.reserve(s.cols.size() + s.cols.size() / 4);
-    std::vector<Index> mark(us(a.rows), -1);
     auto isolated = [&](Index i) { return s.offsets[us(i)] == s.offsets[us(i) + 1]; };
-    for (Index i = 0; i < a.rows; ++i)
-    {
-        if (!isolated(i))
-            for (const CsrMatrix* m :
-                 {static_cast<const CsrMatrix*>(&s), static_cast<const CsrMatrix*>(&st)})
-                for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
-                {
-                    const Index j = m->cols[us(p)];
-                    if (!isolated(j) && mark[us(j)] != i)
-                    {
-                        mark[us(j)] = i;
-                        g.cols.push_back(j);
-                    }
-                }
-        g.offsets[us(i) + 1] = static_cast<Index>(g.cols.size());
-    }
-    return g;
+    return build_rows(a.rows, a.rows, s.nonzeros(),
+                      [&](Index i, RowScratch& out)
+                      {
+                          if (isolated(i))
+                              return;
+                          for (const CsrMatrix* m : {&s, &st})
+                              for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
+                              {
+                                  const Index j = m->cols[us(p)];
+                                  if (!isolated(j) && out.mark[us(j)] != i)
+                                  {
+                                      out.mark[us(j)] = i;
+                                      out.cols.push_back(j);
+                                      out.values.push_back(0);
+                                  }
+                              }
+                      });
 }
 
 /// Greedy aggregation (Vanek et al. 1996, passes 1 and 2) on the strength graph, in row order.
@@ -252,7 +306,9 @@ Index aggregate(const CsrMatrix& g, std::vector<Index>& agg)
 CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_diag,
                                const std::vector<Index>& agg, Index aggregates, Real weight)
 {
-    Real rho = 0;
+    Real rho = 0; // a maximum: the same for any order of evaluation
+#pragma omp parallel for schedule(static) reduction(max                                            \
+                                                    : rho) if (a.nonzeros() >= parallel_min_work)
     for (Index i = 0; i < a.rows; ++i)
     {
         Real sum = 0;
@@ -262,40 +318,31 @@ CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_
         rho = std::max(rho, sum * std::abs(inv_diag[us(i)]));
     }
     const Real omega = rho > 0 ? weight / rho : 0;
-
-    CsrMatrix p;
-    p.rows = a.rows;
-    p.columns = aggregates;
-    p.offsets.assign(us(a.rows) + 1, 0);
-    p.cols.reserve(a.cols.size() / 2);
-    p.values.reserve(a.cols.size() / 2);
-    std::vector<Index> pos(us(aggregates), -1);
-    for (Index i = 0; i < a.rows; ++i)
-    {
-        const Index begin = static_cast<Index>(p.cols.size());
-        auto add = [&](Index c, Real v)
-        {
-            if (pos[us(c)] < begin)
-            {
-                pos[us(c)] = static_cast<Index>(p.cols.size());
-                p.cols.push_back(c);
-                p.values.push_back(v);
-            }
-            else
-                p.values[us(pos[us(c)])] += v;
-        };
-        if (agg[us(i)] >= 0)
-            add(agg[us(i)], 1.0);
-        const Real w = omega * inv_diag[us(i)];
-        for (Index q = a.offsets[us(i)]; q < a.offsets[us(i) + 1]; ++q)
-        {
-            const Index c = agg[us(a.cols[us(q)])];
-            if (c >= 0)
-                add(c, -w * a.values[us(q)]);
-        }
-        p.offsets[us(i) + 1] = static_cast<Index>(p.cols.size());
-    }
-    return p;
+    return build_rows(a.rows, aggregates, a.nonzeros(),
+                      [&](Index i, RowScratch& s)
+                      {
+                          auto add = [&](Index c, Real v)
+                          {
+                              if (s.mark[us(c)] != i)
+                              {
+                                  s.mark[us(c)] = i;
+                                  s.pos[us(c)] = static_cast<Index>(s.cols.size());
+                                  s.cols.push_back(c);
+                                  s.values.push_back(v);
+                              }
+                              else
+                                  s.values[us(s.pos[us(c)])] += v;
+                          };
+                          if (agg[us(i)] >= 0)
+                              add(agg[us(i)], 1.0);
+                          const Real w = omega * inv_diag[us(i)];
+                          for (Index q = a.offsets[us(i)]; q < a.offsets[us(i) + 1]; ++q)
+                          {
+                              const Index c = agg[us(a.cols[us(q)])];
+                              if (c >= 0)
+                                  add(c, -w * a.values[us(q)]);
+                          }
+                      });
 }
 
 double seconds_since(std::chrono::steady_clock::time_point& t)
@@ -452,6 +499,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
     const CsrMatrix& a = *l.a;
     const Index n = a.rows;
     const Index blocks = (n + smoother_block - 1) / smoother_block;
+    const auto start = std::chrono::steady_clock::now();
     if (zero_guess)
         for_each_index(n,
                        [&](Index i)
@@ -468,7 +516,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
     const Real* old = l.old.data();
     const Real* bs = b.data();
     Real* xs = x.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work)
     for (Index k = 0; k < blocks; ++k)
     {
         const Index begin = k * smoother_block;
@@ -507,6 +555,10 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
             for (Index i = begin; i < end; ++i)
                 row(i, false);
     }
+    // A product's bytes, plus b and 1/a_ii read and the copy of x into old (read + write).
+    traffic_.seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    traffic_.bytes += product_bytes(a) + static_cast<double>(n) * 4 * sizeof(Real);
 }
 
 void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
@@ -526,12 +578,12 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
         smooth(l, b, x, false, s == 0);
     if (options_.pre_sweeps == 0)
         for_each_index(n, [&](Index i) { x[us(i)] = 0; });
-    multiply(*l.a, x, l.res);
+    multiply(*l.a, x, l.res, traffic_);
     for_each_index(n, [&](Index i) { l.res[us(i)] = b[us(i)] - l.res[us(i)]; });
     const Level& c = levels_[k + 1];
-    multiply(l.r, l.res, c.b);
+    multiply(l.r, l.res, c.b, traffic_);
     cycle(k + 1, c.b, c.x);
-    multiply(l.p, c.x, l.res);
+    multiply(l.p, c.x, l.res, traffic_);
     for_each_index(n, [&](Index i) { x[us(i)] += l.res[us(i)]; });
     for (int s = 0; s < options_.post_sweeps; ++s)
         smooth(l, b, x, true, false);

@@ -66,6 +66,8 @@ public:
     /// Sum of the non-zeros of all levels over those of A.
     Real operator_complexity() const;
     const AmgSetupTimes& setup_times() const { return times_; }
+    /// Time and compulsory bytes of the sparse-matrix passes of all applies so far.
+    const MatrixTraffic& traffic() const { return traffic_; }
 
 private:
     struct Level
@@ -86,6 +88,7 @@ private:
 
     AmgOptions options_;
     AmgSetupTimes times_;
+    mutable MatrixTraffic traffic_;
     std::vector<Level> levels_;
     Index fine_nonzeros_ = 0;
     // Dense LU (partial pivoting) of the coarsest level, row-major.

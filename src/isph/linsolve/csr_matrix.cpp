@@ -1,6 +1,8 @@
 // linsolve: CSR matrix-vector product.
 #include "isph/linsolve/csr_matrix.hpp"
 
+#include <chrono>
+
 #include "isph/core/error.hpp"
 
 #include <string>
@@ -25,7 +27,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
     Real* ys = y.data();
     const Index rows = a.rows;
     // Each row is summed by one thread in storage order: the result is thread-count independent.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work)
     for (Index r = 0; r < rows; ++r)
     {
         Real sum = 0;
@@ -33,6 +35,23 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
             sum += values[p] * xs[cols[p]];
         ys[r] = sum;
     }
+}
+
+double product_bytes(const CsrMatrix& a)
+{
+    return static_cast<double>(a.nonzeros()) * (sizeof(Real) + sizeof(Index)) +
+           static_cast<double>(a.rows + 1) * sizeof(Index) +
+           static_cast<double>(a.rows + a.columns) * sizeof(Real);
+}
+
+void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y,
+              MatrixTraffic& traffic)
+{
+    const auto start = std::chrono::steady_clock::now();
+    multiply(a, x, y);
+    traffic.seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    traffic.bytes += product_bytes(a);
 }
 
 } // namespace isph::linsolve

@@ -9,6 +9,12 @@
 namespace isph::linsolve
 {
 
+/// Loops with less work than this (entries touched) run on the calling thread only: waking the
+/// OpenMP team costs more than the loop (measured 5-50 us per parallel region with a passive
+/// wait policy, against ~1 ns per entry). Serial and parallel runs give the same bits (every
+/// loop guarded by it is element- or row-wise, or sums fixed blocks).
+constexpr Index parallel_min_work = 16384;
+
 /// Square or rectangular sparse matrix in CSR form. Row r holds columns
 /// cols[offsets[r] .. offsets[r+1]) with values in the same positions. Columns inside a row
 /// need not be sorted, but each column appears at most once per row.
@@ -23,7 +29,32 @@ struct CsrMatrix
     Index nonzeros() const { return static_cast<Index>(cols.size()); }
 };
 
+/// Time and compulsory memory traffic of sparse-matrix passes (products, smoother sweeps,
+/// triangular solves): bytes over seconds is the achieved bandwidth the benchmark compares with
+/// STREAM (issue 4).
+struct MatrixTraffic
+{
+    double seconds = 0;
+    double bytes = 0;
+
+    MatrixTraffic& operator+=(const MatrixTraffic& o)
+    {
+        seconds += o.seconds;
+        bytes += o.bytes;
+        return *this;
+    }
+};
+
+/// Bytes a product y = A x must move at least: every stored entry (value and column index)
+/// and the row offsets once, y written once and x read once (perfect reuse of x; the real
+/// traffic is higher, so the bandwidth derived from it is a lower bound).
+double product_bytes(const CsrMatrix& a);
+
 /// y = A x (OpenMP over rows).
 void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y);
+
+/// y = A x, with its time and product_bytes(a) added to traffic.
+void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y,
+              MatrixTraffic& traffic);
 
 } // namespace isph::linsolve

@@ -40,7 +40,11 @@ enum class Method
 {
     bicgstab,
     cg,
+    gmres,
 };
+
+/// Krylov vectors kept by GMRES before it restarts (memory (restart + 1) n values).
+constexpr int gmres_restart = 30;
 
 enum class PreconditionerKind
 {
@@ -72,7 +76,9 @@ Method parse_method(const std::string& name)
         return Method::bicgstab;
     if (name == "cg")
         return Method::cg;
-    throw InputError("linear solver: unknown method '" + name + "' (valid: bicgstab, cg)");
+    if (name == "gmres")
+        return Method::gmres;
+    throw InputError("linear solver: unknown method '" + name + "' (valid: bicgstab, cg, gmres)");
 }
 
 /// Preconditioner enum from its name; throws InputError listing the valid names.
@@ -152,7 +158,7 @@ void check_system(const CsrMatrix& a, ConstVector b, ConstVector x)
 /// Applies f(i) for i in [0, n), OpenMP static schedule (element-wise, so deterministic).
 template <class F> void for_each_index(Index n, F&& f)
 {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
     for (Index i = 0; i < n; ++i)
         f(i);
 }
@@ -176,7 +182,7 @@ public:
         const Real* us = u.data();
         const Real* vs = v.data();
         Real* partials = partials_.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
         for (Index k = 0; k < blocks; ++k)
         {
             const Index begin = k * reduction_block;
@@ -204,9 +210,9 @@ private:
 };
 
 /// r = b - A x
-void residual(const CsrMatrix& a, ConstVector b, ConstVector x, Vector r)
+void residual(const CsrMatrix& a, ConstVector b, ConstVector x, Vector r, MatrixTraffic& traffic)
 {
-    multiply(a, x, r);
+    multiply(a, x, r, traffic);
     for_each_index(a.rows, [&](Index i) { r[i] = b[i] - r[i]; });
 }
 
@@ -243,13 +249,26 @@ public:
             for_each_index(n_, [&](Index i) { z[i] = inv_diag_[i] * r[i]; });
             break;
         case PreconditionerKind::ilu0:
+        {
+            const auto start = std::chrono::steady_clock::now();
             apply_ilu0(r, z);
+            ilu_traffic_.seconds +=
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            // The factors once (values, columns, offsets and the two split positions), r read,
+            // z written and read back, 1/u_ii read.
+            ilu_traffic_.bytes +=
+                static_cast<double>(values_.size()) * (sizeof(Real) + sizeof(Index)) +
+                static_cast<double>(n_) * (3 * sizeof(Index) + 4 * sizeof(Real));
             break;
+        }
         case PreconditionerKind::amg:
             amg_->apply(r, z);
             break;
         }
     }
+
+    /// Time and compulsory bytes of the sparse passes of all applies so far (ILU(0), AMG).
+    MatrixTraffic traffic() const { return amg_ ? amg_->traffic() : ilu_traffic_; }
 
 private:
     void build_jacobi(const CsrMatrix& a)
@@ -383,6 +402,7 @@ private:
     std::vector<Index> upper_begin_;    ///< first position with col > row
     std::vector<Real> values_;          ///< L below the diagonal, U on and above
     std::unique_ptr<AmgHierarchy> amg_; ///< amg: the smoothed-aggregation hierarchy of A
+    mutable MatrixTraffic ilu_traffic_;
 };
 
 /// Common state of a Krylov run. r holds b - A x0 on entry; target = tolerance * ||b||.
@@ -396,13 +416,14 @@ struct Krylov
     Reducer& reducer;
     Real target;
     int max_iterations;
+    MatrixTraffic& traffic; ///< of the Krylov products (the preconditioner keeps its own)
 };
 
 /// True residual check once the recursive one says converged: r = b - A x (residual
 /// replacement) and true if ||r|| <= target. Sets non_finite if ||r|| is not finite.
 bool confirm(Krylov& k, bool& non_finite)
 {
-    residual(k.a, k.b, k.x, k.r);
+    residual(k.a, k.b, k.x, k.r, k.traffic);
     const Real norm = k.reducer.norm(k.r);
     non_finite = !std::isfinite(norm);
     return norm <= k.target;
@@ -444,7 +465,7 @@ Outcome run_bicgstab(Krylov& k)
             for_each_index(rows, [&](Index i) { p[i] = r[i] + beta * (p[i] - omega * v[i]); });
         }
         k.m.apply(p, p_hat);
-        multiply(k.a, p_hat, v);
+        multiply(k.a, p_hat, v, k.traffic);
         const Real r_hat_v = k.reducer.dot(r_hat, v);
         if (!std::isfinite(r_hat_v))
             return {it - 1, Reason::non_finite};
@@ -467,7 +488,7 @@ Outcome run_bicgstab(Krylov& k)
             continue;
         }
         k.m.apply(s, s_hat);
-        multiply(k.a, s_hat, t);
+        multiply(k.a, s_hat, t, k.traffic);
         const Real t_t = k.reducer.dot(t, t);
         const Real t_s = k.reducer.dot(t, s);
         if (!std::isfinite(t_t) || !std::isfinite(t_s))
@@ -505,6 +526,111 @@ Outcome run_bicgstab(Krylov& k)
     return {k.max_iterations, Reason::max_iterations};
 }
 
+/// Restarted GMRES(m) (Saad & Schultz 1986), right-preconditioned (A M^-1 u = b, x = M^-1 u),
+/// modified Gram-Schmidt Arnoldi with Givens rotations. One preconditioner apply per iteration
+/// (BiCGSTAB needs two), plus one per restart cycle to map the correction back (x += M^-1 V y),
+/// so that only the m + 1 Arnoldi vectors are stored, not the m preconditioned ones as well.
+/// The Givens residual estimate is the unpreconditioned ||b - A x||; convergence is confirmed
+/// on the true residual, and a failed confirmation restarts from it.
+Outcome run_gmres(Krylov& k)
+{
+    const std::size_t n = k.x.size();
+    const Index rows = k.a.rows;
+    const int m = gmres_restart;
+    const auto mu = static_cast<std::size_t>(m);
+    std::vector<std::vector<Real>> v(mu + 1, std::vector<Real>(n));
+    std::vector<Real> w(n), z(n);
+    std::vector<Real> h((mu + 1) * mu, 0); // column j of the Hessenberg matrix at h[j (m + 1)]
+    std::vector<Real> cs(mu), sn(mu), g(mu + 1), y(mu);
+    Vector r = k.r;
+    Vector x = k.x;
+    bool non_finite = false;
+    int it = 0;
+    auto hess = [&](int i, int j) -> Real&
+    { return h[static_cast<std::size_t>(j) * (mu + 1) + static_cast<std::size_t>(i)]; };
+
+    while (it < k.max_iterations)
+    {
+        const Real beta = k.reducer.norm(r);
+        if (!std::isfinite(beta))
+            return {it, Reason::non_finite};
+        if (beta == 0)
+            return {it, Reason::converged};
+        for_each_index(rows, [&](Index i) { v[0][i] = r[i] / beta; });
+        std::fill(g.begin(), g.end(), Real(0));
+        g[0] = beta;
+        int j = 0;
+        bool small = false;
+        for (; j < m && it < k.max_iterations; ++j)
+        {
+            ++it;
+            const auto ju = static_cast<std::size_t>(j);
+            k.m.apply(v[ju], z);
+            multiply(k.a, z, w, k.traffic);
+            for (int i = 0; i <= j; ++i)
+            {
+                const auto& vi = v[static_cast<std::size_t>(i)];
+                const Real hij = k.reducer.dot(w, vi);
+                hess(i, j) = hij;
+                for_each_index(rows, [&](Index q) { w[q] -= hij * vi[q]; });
+            }
+            const Real h_next = k.reducer.norm(w);
+            if (!std::isfinite(h_next))
+                return {it, Reason::non_finite};
+            hess(j + 1, j) = h_next;
+            for (int i = 0; i < j; ++i)
+            {
+                const auto iu = static_cast<std::size_t>(i);
+                const Real a = hess(i, j), b = hess(i + 1, j);
+                hess(i, j) = cs[iu] * a + sn[iu] * b;
+                hess(i + 1, j) = -sn[iu] * a + cs[iu] * b;
+            }
+            const Real a = hess(j, j), b = hess(j + 1, j);
+            const Real d = std::hypot(a, b);
+            if (d == 0)
+                return {it, Reason::breakdown};
+            cs[ju] = a / d;
+            sn[ju] = b / d;
+            hess(j, j) = d;
+            hess(j + 1, j) = 0;
+            g[ju + 1] = -sn[ju] * g[ju];
+            g[ju] = cs[ju] * g[ju];
+            if (std::abs(g[ju + 1]) <= k.target || h_next == 0)
+            {
+                small = true;
+                ++j;
+                break;
+            }
+            for_each_index(rows, [&](Index q) { v[ju + 1][q] = w[q] / h_next; });
+        }
+        // y = H^-1 g (upper triangular j x j), then x += M^-1 (V y).
+        for (int i = j - 1; i >= 0; --i)
+        {
+            Real sum = g[static_cast<std::size_t>(i)];
+            for (int q = i + 1; q < j; ++q)
+                sum -= hess(i, q) * y[static_cast<std::size_t>(q)];
+            y[static_cast<std::size_t>(i)] = sum / hess(i, i);
+        }
+        for_each_index(rows,
+                       [&](Index q)
+                       {
+                           Real sum = 0;
+                           for (int i = 0; i < j; ++i)
+                               sum += y[static_cast<std::size_t>(i)] *
+                                      v[static_cast<std::size_t>(i)][q];
+                           w[q] = sum;
+                       });
+        k.m.apply(w, z);
+        for_each_index(rows, [&](Index q) { x[q] += z[q]; });
+        if (confirm(k, non_finite)) // r = b - A x either way
+            return {it, Reason::converged};
+        if (non_finite)
+            return {it, Reason::non_finite};
+        (void)small; // not converged on the true residual: restart from it
+    }
+    return {k.max_iterations, Reason::max_iterations};
+}
+
 /// Preconditioned conjugate gradients (A and M symmetric positive definite). After a failed
 /// true-residual confirmation the method restarts from the true residual.
 Outcome run_cg(Krylov& k)
@@ -531,7 +657,7 @@ Outcome run_cg(Krylov& k)
             for_each_index(rows, [&](Index i) { p[i] = z[i]; });
             restart = false;
         }
-        multiply(k.a, p, q);
+        multiply(k.a, p, q, k.traffic);
         const Real p_q = k.reducer.dot(p, q);
         if (!std::isfinite(p_q))
             return {it - 1, Reason::non_finite};
@@ -591,7 +717,8 @@ SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> 
     }
 
     std::vector<Real> r(x.size());
-    residual(a, b, x, r);
+    MatrixTraffic traffic;
+    residual(a, b, x, r, traffic);
     const Real r0_norm = reducer.norm(r);
     report.initial_residual = r0_norm / b_norm;
     const Real target = control.tolerance * b_norm;
@@ -609,13 +736,17 @@ SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> 
         const Preconditioner m(kind, a);
         report.setup_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        Krylov k{a, b, x, r, m, reducer, target, control.max_iterations};
-        outcome = method == Method::cg ? run_cg(k) : run_bicgstab(k);
+        Krylov k{a, b, x, r, m, reducer, target, control.max_iterations, traffic};
+        outcome = method == Method::cg      ? run_cg(k)
+                  : method == Method::gmres ? run_gmres(k)
+                                            : run_bicgstab(k);
+        traffic += m.traffic();
     }
 
     // True residual at the end (identical bits to the confirmation when converged).
-    residual(a, b, x, r);
+    residual(a, b, x, r, traffic);
     report.final_residual = reducer.norm(r) / b_norm;
+    report.matrix_traffic = traffic;
     report.iterations = outcome.iterations;
     report.converged = outcome.reason == Reason::converged;
     report.reason = reason_name(outcome.reason);

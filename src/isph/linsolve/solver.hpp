@@ -28,6 +28,9 @@ struct SolverReport
     bool converged = false;
     std::string reason;       ///< "converged", "max_iterations", "breakdown", "non_finite", ...
     double setup_seconds = 0; ///< wall time spent building the preconditioner (part of solve())
+    /// Sparse-matrix passes of the solve (Krylov products, residuals, preconditioner sweeps):
+    /// their wall time and compulsory bytes (csr_matrix.hpp).
+    MatrixTraffic matrix_traffic;
 };
 
 /// Solve A x = b; x holds the initial guess on entry (warm start) and the solution on exit.

@@ -295,7 +295,9 @@ INSTANTIATE_TEST_SUITE_P(AllCombos, PoissonCombo,
                          testing::Values(Combo{"bicgstab", "none"}, Combo{"bicgstab", "jacobi"},
                                          Combo{"bicgstab", "ilu0"}, Combo{"bicgstab", "amg"},
                                          Combo{"cg", "none"}, Combo{"cg", "jacobi"},
-                                         Combo{"cg", "ilu0"}, Combo{"cg", "amg"}),
+                                         Combo{"cg", "ilu0"}, Combo{"cg", "amg"},
+                                         Combo{"gmres", "none"}, Combo{"gmres", "jacobi"},
+                                         Combo{"gmres", "ilu0"}, Combo{"gmres", "amg"}),
                          combo_name);
 
 // --- nonsymmetric ---------------------------------------------------------------------------
@@ -328,7 +330,8 @@ TEST_P(ConvectionDiffusion, BicgstabSolvesNonsymmetricSystem)
 
 INSTANTIATE_TEST_SUITE_P(Bicgstab, ConvectionDiffusion,
                          testing::Values(Combo{"bicgstab", "ilu0"}, Combo{"bicgstab", "jacobi"},
-                                         Combo{"bicgstab", "amg"}),
+                                         Combo{"bicgstab", "amg"}, Combo{"gmres", "ilu0"},
+                                         Combo{"gmres", "jacobi"}, Combo{"gmres", "amg"}),
                          combo_name);
 
 // --- reports --------------------------------------------------------------------------------
@@ -337,7 +340,7 @@ TEST(Solver, MaxIterationsReportsNotConverged)
 {
     const CsrMatrix a = poisson_2d(50);
     const std::vector<Real> b = times(a, manufactured(a.rows));
-    for (const std::string method : {"bicgstab", "cg"})
+    for (const std::string method : {"bicgstab", "cg", "gmres"})
     {
         std::vector<Real> x(b.size(), 0.0);
         SolverControl control{method, "none", 1e-12, 2};
@@ -417,14 +420,15 @@ TEST(Solver, BadInputThrowsInputError)
     std::vector<Real> b(16, 1.0), x(16, 0.0);
     try
     {
-        isph::linsolve::solve(a, b, x, {"gmres", "ilu0", 1e-8, 10});
+        isph::linsolve::solve(a, b, x, {"minres", "ilu0", 1e-8, 10});
         FAIL() << "no throw for unknown method";
     }
     catch (const isph::InputError& e)
     {
         const std::string what = e.what();
-        EXPECT_NE(what.find("gmres"), std::string::npos) << what;
+        EXPECT_NE(what.find("minres"), std::string::npos) << what;
         EXPECT_NE(what.find("bicgstab"), std::string::npos) << what;
+        EXPECT_NE(what.find("gmres"), std::string::npos) << what;
         EXPECT_NE(what.find("cg"), std::string::npos) << what;
     }
     try
@@ -469,7 +473,8 @@ TEST(Solver, BitIdenticalForAnyThreadCount)
         {&poisson, {"cg", "none"}},          {&poisson, {"cg", "jacobi"}},
         {&poisson, {"cg", "ilu0"}},          {&poisson, {"cg", "amg"}},
         {&convection, {"bicgstab", "none"}}, {&convection, {"bicgstab", "jacobi"}},
-        {&convection, {"bicgstab", "ilu0"}}, {&convection, {"bicgstab", "amg"}}};
+        {&convection, {"bicgstab", "ilu0"}}, {&convection, {"bicgstab", "amg"}},
+        {&convection, {"gmres", "jacobi"}},  {&convection, {"gmres", "amg"}}};
     for (const Case& c : cases)
     {
         const std::vector<Real> b = times(*c.a, manufactured(c.a->rows));
