@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 
 #ifdef _OPENMP
@@ -304,7 +305,8 @@ Index aggregate(const CsrMatrix& g, std::vector<Index>& agg)
 /// Smoothed prolongator P = (I - omega D^-1 A) P0, P0 the aggregate indicator (rows of
 /// isolated nodes of P0 are empty). omega = weight / (Gershgorin bound of D^-1 A).
 CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_diag,
-                               const std::vector<Index>& agg, Index aggregates, Real weight)
+                               const std::vector<Index>& agg, Index aggregates, Real weight,
+                               Real tau)
 {
     Real rho = 0; // a maximum: the same for any order of evaluation
 #pragma omp parallel for schedule(static) reduction(max                                            \
@@ -333,6 +335,7 @@ CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_
                               else
                                   s.values[us(s.pos[us(c)])] += v;
                           };
+                          const std::size_t start = s.cols.size();
                           if (agg[us(i)] >= 0)
                               add(agg[us(i)], 1.0);
                           const Real w = omega * inv_diag[us(i)];
@@ -341,6 +344,33 @@ CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_
                               const Index c = agg[us(a.cols[us(q)])];
                               if (c >= 0)
                                   add(c, -w * a.values[us(q)]);
+                          }
+                          // Truncation (Stueben 2001, sec. 7.2.4): entries below tau max_j |p_ij|
+                          // are dropped and the kept ones scaled to keep the row sum, so P
+                          // still interpolates constants exactly. It thins P, R and the coarse
+                          // operators: the Galerkin product is most of the set-up in 3D.
+                          if (tau > 0 && s.cols.size() > start)
+                          {
+                              Real big = 0, sum = 0, kept = 0;
+                              for (std::size_t e = start; e < s.cols.size(); ++e)
+                              {
+                                  big = std::max(big, std::abs(s.values[e]));
+                                  sum += s.values[e];
+                              }
+                              std::size_t to = start;
+                              for (std::size_t e = start; e < s.cols.size(); ++e)
+                                  if (std::abs(s.values[e]) >= tau * big)
+                                  {
+                                      s.cols[to] = s.cols[e];
+                                      s.values[to] = s.values[e];
+                                      kept += s.values[e];
+                                      ++to;
+                                  }
+                              s.cols.resize(to);
+                              s.values.resize(to);
+                              if (kept != 0)
+                                  for (std::size_t e = start; e < to; ++e)
+                                      s.values[e] *= sum / kept;
                           }
                       });
 }
@@ -400,7 +430,8 @@ AmgHierarchy::AmgHierarchy(const CsrMatrix& a, const AmgOptions& options)
         times_.aggregation += seconds_since(clock);
         if (aggregates == 0 || aggregates > n - n / 10) // no coarsening left
             break;
-        l.p = smoothed_prolongator(*l.a, l.inv_diag, agg, aggregates, options_.prolongation_weight);
+        l.p = smoothed_prolongator(*l.a, l.inv_diag, agg, aggregates, options_.prolongation_weight,
+                                   options_.truncation);
         l.r = transpose(l.p);
         times_.prolongator += seconds_since(clock);
         CsrMatrix coarse = multiply_matrices(l.r, multiply_matrices(*l.a, l.p));

@@ -32,6 +32,9 @@ struct AmgOptions
     /// Prolongator smoothing P = (I - omega D^-1 A) P0 with omega = prolongation_weight / rho,
     /// rho the Gershgorin bound of D^-1 A (4/3 is the classical choice, Vanek et al. 1996).
     Real prolongation_weight = 4.0 / 3.0;
+    /// Prolongator truncation: entries of a row of P below this times the row's largest |p_ij|
+    /// are dropped and the rest rescaled to keep the row sum (0 keeps P whole).
+    Real truncation = 0.1;
     int pre_sweeps = 1;     ///< block Gauss-Seidel sweeps before the coarse correction
     int post_sweeps = 1;    ///< and after it (backward order)
     Index max_coarse = 256; ///< a level with at most this many rows is solved by dense LU
@@ -61,6 +64,11 @@ public:
     void apply(std::span<const Real> r, std::span<Real> z) const;
 
     int levels() const { return static_cast<int>(levels_.size()); }
+    /// Operator of level k (0 = A itself), for diagnostics and tests.
+    const CsrMatrix& level_operator(int k) const
+    {
+        return *levels_.at(static_cast<std::size_t>(k)).a;
+    }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;
     /// Sum of the non-zeros of all levels over those of A.

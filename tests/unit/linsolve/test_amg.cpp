@@ -183,6 +183,62 @@ TEST(Amg, HierarchyCoarsensToADenseLevel)
     EXPECT_LT(amg.operator_complexity(), 3.0);
 }
 
+// Truncating P must keep each row's sum (so P interpolates constants exactly). For a matrix
+// with zero row sums (a Neumann graph Laplacian with a 25-point stencil whose weights fall off
+// like the SPH Laplacian's, exp(-r^2), so that P has small entries to drop) P 1 = (I - omega D^-1 A) 1 = 1, so A_c 1 = P^T A P 1 = 0: the coarse
+// operator's row sums vanish to round-off with truncation as without, and truncation makes the
+// hierarchy no denser.
+TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
+{
+    const Index m = 64;
+    CsrMatrix a;
+    a.rows = a.columns = m * m;
+    for (Index y = 0; y < m; ++y)
+        for (Index x = 0; x < m; ++x)
+        {
+            Real diagonal = 0;
+            std::vector<std::pair<Index, Real>> row;
+            for (Index dy = -2; dy <= 2; ++dy)
+                for (Index dx = -2; dx <= 2; ++dx)
+                {
+                    const Index xx = x + dx, yy = y + dy;
+                    if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= m || yy >= m)
+                        continue;
+                    const Real w = std::exp(-static_cast<Real>(dx * dx + dy * dy));
+                    row.emplace_back(yy * m + xx, -w);
+                    diagonal += w;
+                }
+            row.emplace_back(y * m + x, diagonal);
+            for (const auto& [c, v] : row)
+            {
+                a.cols.push_back(c);
+                a.values.push_back(v);
+            }
+            a.offsets.push_back(static_cast<Index>(a.cols.size()));
+        }
+    isph::linsolve::AmgOptions whole;
+    whole.truncation = 0;
+    isph::linsolve::AmgOptions truncated;
+    truncated.truncation = 0.1;
+    const isph::linsolve::AmgHierarchy h0(a, whole), h1(a, truncated);
+    ASSERT_GE(h1.levels(), 2);
+    const CsrMatrix& coarse = h1.level_operator(1);
+    Real worst = 0, scale = 0;
+    for (Index i = 0; i < coarse.rows; ++i)
+    {
+        Real sum = 0;
+        for (Index p = coarse.offsets[i]; p < coarse.offsets[i + 1]; ++p)
+        {
+            sum += coarse.values[p];
+            scale = std::max(scale, std::abs(coarse.values[p]));
+        }
+        worst = std::max(worst, std::abs(sum));
+    }
+    EXPECT_LE(worst, 1e-12 * scale) << "coarse row sums with truncation";
+    EXPECT_LE(h1.operator_complexity(), h0.operator_complexity());
+    EXPECT_LT(h1.level_operator(1).nonzeros(), h0.level_operator(1).nonzeros());
+}
+
 TEST(Amg, MatrixWithoutOffDiagonalsIsSolvedExactly)
 {
     // Every row isolated (no strong neighbours): one level, the dense coarse solve.
