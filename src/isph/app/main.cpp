@@ -1,6 +1,7 @@
 // app: the isph command line. Exit status: 0 success, 2 bad input, 3 run aborted with a
 // diagnosis, 4 I/O or other error, 5 stopped by a signal after a checkpoint (docs/running.md).
 #include "isph/app/calibrate.hpp"
+#include "isph/app/resources.hpp"
 #include "isph/app/simulation.hpp"
 #include "isph/core/error.hpp"
 #include "isph/io/case_file.hpp"
@@ -14,6 +15,7 @@
 int main(int argc, char** argv)
 {
     using namespace isph;
+    app::keep_freed_memory_in_process();
     CLI::App cli{"isph: stabilised incompressible SPH (Asai et al. 2012) with virtual-marker "
                  "walls, for tsunami bores on bridge girders"};
     cli.require_subcommand(1);

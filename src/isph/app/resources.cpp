@@ -1,5 +1,9 @@
 #include "isph/app/resources.hpp"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -64,6 +68,14 @@ std::string format_bytes(double bytes)
     if (bytes >= 1e9)
         return fmt::format("{:.2f} GB", bytes / 1e9);
     return fmt::format("{:.1f} MB", bytes / 1e6);
+}
+
+void keep_freed_memory_in_process()
+{
+#if defined(__GLIBC__)
+    mallopt(M_MMAP_MAX, 0);        // large blocks from the heap, not fresh mappings
+    mallopt(M_TRIM_THRESHOLD, -1); // never trim: freed heap memory is kept for the next step
+#endif
 }
 
 } // namespace isph::app

@@ -12,6 +12,15 @@ namespace isph::app
 /// memory.limit_in_bytes). Empty when neither can be read (not Linux).
 std::optional<double> available_memory_bytes();
 
+/// Makes the C allocator keep freed memory for reuse instead of handing it back to the kernel
+/// (glibc: no mmap for large blocks, no trimming of the heap). Every time step rebuilds the
+/// neighbour lists, the PPE matrix's AMG hierarchy and the Krylov vectors; with glibc's defaults
+/// each block above 32 MB is a fresh mmap whose pages the kernel must fault in and zero on
+/// every step. Measured on the 3D dam break at 254 000 particles: user + system CPU 13.2 ->
+/// 8.7 s over two steps, peak RSS +3.5 %. Call first in main(); no effect with other C libraries
+/// or under AddressSanitizer (its own allocator).
+void keep_freed_memory_in_process();
+
 /// Bytes as "1.23 GB" / "456.7 MB".
 std::string format_bytes(double bytes);
 
