@@ -83,6 +83,12 @@ int remove_stale_temporaries(const std::string& folder)
 
 void write_file_atomic(const std::string& path, const std::string& content)
 {
+    const std::string_view part(content);
+    write_file_atomic(path, std::span<const std::string_view>(&part, 1));
+}
+
+void write_file_atomic(const std::string& path, std::span<const std::string_view> parts)
+{
     const std::filesystem::path target(path);
     // Appends, not operator+ on a temporary: GCC 12 warns falsely (-Wrestrict) on "." + s.
     std::string hidden(1, '.');
@@ -98,7 +104,10 @@ void write_file_atomic(const std::string& path, const std::string& content)
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0)
         throw Error("cannot write " + path + ": " + errno_message(errno));
-    int err = write_all(fd, content.data(), content.size());
+    int err = 0;
+    for (const std::string_view part : parts)
+        if (err == 0)
+            err = write_all(fd, part.data(), part.size());
     if (err == 0 && ::fsync(fd) != 0)
         err = errno;
     if (::close(fd) != 0 && err == 0)

@@ -1,7 +1,9 @@
 // io: atomic whole-file writes and the CSV series writer (units in column names).
 #pragma once
 
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace isph::io
@@ -13,6 +15,10 @@ namespace isph::io
 /// The temporary is the hidden file ".<name>.tmp.<pid>" beside `path`: after a kill -9 it is
 /// the only possibly incomplete file, and remove_stale_temporaries() deletes it.
 void write_file_atomic(const std::string& path, const std::string& content);
+
+/// The same for content given as consecutive parts (written in order, never joined in memory:
+/// a VTU frame's arrays go to the file from where they are).
+void write_file_atomic(const std::string& path, std::span<const std::string_view> parts);
 
 /// True for a name write_file_atomic uses as a temporary (".<name>.tmp.<digits>").
 bool is_temporary_name(const std::string& filename);

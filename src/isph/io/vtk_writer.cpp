@@ -6,7 +6,9 @@
 
 #include <bit>
 #include <cmath>
+#include <deque>
 #include <set>
+#include <string_view>
 #include <utility>
 
 namespace isph::io
@@ -50,28 +52,28 @@ std::string xml_escape(const std::string& text)
     return out;
 }
 
-/// The appended-data section: blocks of a UInt64 byte count followed by the bytes.
+/// The appended-data section: blocks of a UInt64 byte count followed by the bytes. The bytes
+/// are not copied: each block points at the caller's array (which must outlive the write), so a
+/// frame costs no second copy of the particle data in memory.
 class AppendedData
 {
 public:
     /// Append one array; returns its offset (from the byte after '_'), as the XML needs it.
     template <typename T> std::size_t add(const T* data, std::size_t count)
     {
-        const std::size_t offset = bytes_.size();
-        const std::uint64_t size = count * sizeof(T);
-        append(&size, sizeof(size));
-        append(data, static_cast<std::size_t>(size));
+        const std::size_t offset = size_;
+        sizes_.push_back(count * sizeof(T));
+        parts_.emplace_back(reinterpret_cast<const char*>(&sizes_.back()), sizeof(std::uint64_t));
+        parts_.emplace_back(reinterpret_cast<const char*>(data), count * sizeof(T));
+        size_ += sizeof(std::uint64_t) + count * sizeof(T);
         return offset;
     }
-    const std::string& bytes() const { return bytes_; }
+    const std::vector<std::string_view>& parts() const { return parts_; }
 
 private:
-    void append(const void* data, std::size_t size)
-    {
-        if (size > 0)
-            bytes_.append(static_cast<const char*>(data), size);
-    }
-    std::string bytes_;
+    std::deque<std::uint64_t> sizes_; // a deque: the views into it stay valid as it grows
+    std::vector<std::string_view> parts_;
+    std::size_t size_ = 0;
 };
 
 /// The `<DataArray .../>` element of one appended array.
@@ -141,13 +143,15 @@ void write_vtu(const std::string& path, const std::vector<double>& points,
     const std::size_t points_offset = data.add(points.data(), points.size());
 
     // One VTK_VERTEX cell per point, so that ParaView renders the points.
-    std::vector<std::int64_t> ids(n);
+    // (Two arrays: the appended blocks point at them until the file is written.)
+    std::vector<std::int64_t> ids(n), ends(n);
     for (std::size_t i = 0; i < n; ++i)
+    {
         ids[i] = static_cast<std::int64_t>(i);
+        ends[i] = static_cast<std::int64_t>(i) + 1;
+    }
     const std::size_t connectivity_offset = data.add(ids.data(), n);
-    for (std::int64_t& id : ids)
-        ++id;
-    const std::size_t offsets_offset = data.add(ids.data(), n);
+    const std::size_t offsets_offset = data.add(ends.data(), n);
     const std::vector<std::uint8_t> types(n, 1);
     const std::size_t types_offset = data.add(types.data(), n);
 
@@ -168,10 +172,11 @@ void write_vtu(const std::string& path, const std::vector<double>& points,
     xml += "</Piece>\n";
     xml += "</UnstructuredGrid>\n";
     xml += "<AppendedData encoding=\"raw\">\n_";
-    xml += data.bytes();
-    xml += "\n</AppendedData>\n";
-    xml += "</VTKFile>\n";
-    write_file_atomic(path, xml);
+    const std::string tail = "\n</AppendedData>\n</VTKFile>\n";
+    std::vector<std::string_view> parts{xml};
+    parts.insert(parts.end(), data.parts().begin(), data.parts().end());
+    parts.emplace_back(tail);
+    write_file_atomic(path, parts);
 }
 
 PvdSeries::PvdSeries(std::string path) : path_(std::move(path)) {}

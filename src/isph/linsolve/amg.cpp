@@ -64,12 +64,15 @@ struct RowScratch
 };
 
 /// A CSR matrix built row by row in one pass: row(i, scratch) appends row i's entries to
-/// scratch.cols / scratch.values. Each thread builds a fixed contiguous share of the rows into
-/// its own buffers, which are then copied into place, so the result does not depend on the
-/// thread count (a row is always computed by the same code in the same order). Replaces the
-/// count-then-fill two-pass form, which ran every row's loops twice.
+/// scratch.cols / scratch.values (to scratch.cols only for a pattern: with_values = false, the
+/// result then has no values, as the strength graphs, which are only read for their columns). Each
+/// thread builds a fixed contiguous share of the rows into its own buffers, which are then copied
+/// into place, so the result does not depend on the thread count (a row is always computed by the
+/// same code in the same order). Replaces the count-then-fill two-pass form, which ran every row's
+/// loops twice.
 template <class RowFn>
-CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row)
+CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row,
+                     bool with_values = true)
 {
     CsrMatrix c;
     c.rows = rows;
@@ -106,11 +109,13 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
             for (Index i = 0; i < rows; ++i)
                 c.offsets[us(i) + 1] += c.offsets[us(i)];
             c.cols.resize(us(c.offsets.back()));
-            c.values.resize(us(c.offsets.back()));
+            if (with_values)
+                c.values.resize(us(c.offsets.back()));
         }
         const Index at = c.offsets[us(first_row[us(thread)])];
         std::copy(own.cols.begin(), own.cols.end(), c.cols.begin() + at);
-        std::copy(own.values.begin(), own.values.end(), c.values.begin() + at);
+        if (with_values)
+            std::copy(own.values.begin(), own.values.end(), c.values.begin() + at);
         own = RowScratch{};
     }
     return c;
@@ -154,6 +159,7 @@ CsrMatrix transpose(const CsrMatrix& a)
     t.columns = a.rows;
     t.offsets.assign(us(a.columns) + 1, 0);
     t.cols.resize(a.cols.size());
+    const bool with_values = !a.values.empty(); // a pattern transposes to a pattern
     t.values.resize(a.values.size());
     std::vector<std::vector<Index>> next;
     std::vector<Index> first_row;
@@ -198,7 +204,8 @@ CsrMatrix transpose(const CsrMatrix& a)
             {
                 const Index q = count[us(a.cols[us(p)])]++;
                 t.cols[us(q)] = r;
-                t.values[us(q)] = a.values[us(p)];
+                if (with_values)
+                    t.values[us(q)] = a.values[us(p)];
             }
     }
     return t;
@@ -208,48 +215,49 @@ CsrMatrix transpose(const CsrMatrix& a)
 /// or the same holds in row j for i.
 CsrMatrix strength_graph(const CsrMatrix& a, Real theta)
 {
-    // Directed strong connections (values unused: left zero).
-    const CsrMatrix s =
-        build_rows(a.rows, a.rows, a.nonzeros(),
-                   [&](Index i, RowScratch& out)
-                   {
-                       Real max_off = 0;
-                       for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-                           if (a.cols[us(p)] != i && std::isfinite(a.values[us(p)]))
-                               max_off = std::max(max_off, std::abs(a.values[us(p)]));
-                       for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-                       {
-                           const Real v = std::abs(a.values[us(p)]);
-                           if (a.cols[us(p)] != i && v > 0 && v >= theta * max_off)
-                           {
-                               out.cols.push_back(a.cols[us(p)]);
-                               out.values.push_back(0);
-                           }
-                       }
-                   });
+    // Directed strong connections (a pattern: no values).
+    const CsrMatrix s = build_rows(
+        a.rows, a.rows, a.nonzeros(),
+        [&](Index i, RowScratch& out)
+        {
+            Real max_off = 0;
+            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                if (a.cols[us(p)] != i && std::isfinite(a.values[us(p)]))
+                    max_off = std::max(max_off, std::abs(a.values[us(p)]));
+            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+            {
+                const Real v = std::abs(a.values[us(p)]);
+                if (a.cols[us(p)] != i && v > 0 && v >= theta * max_off)
+                {
+                    out.cols.push_back(a.cols[us(p)]);
+                }
+            }
+        },
+        false);
     const CsrMatrix st = transpose(s);
     // Union of the rows of S and S^T (S^T rows are sorted; S rows are in A's order), without
     // the rows that have no strong connection of their own (Dirichlet rows: diagonal only).
     // Those stay isolated (left to the smoother, which solves them exactly): aggregated with
     // their neighbours they would tie the coarse correction to a value the row already fixes.
     auto isolated = [&](Index i) { return s.offsets[us(i)] == s.offsets[us(i) + 1]; };
-    return build_rows(a.rows, a.rows, s.nonzeros(),
-                      [&](Index i, RowScratch& out)
-                      {
-                          if (isolated(i))
-                              return;
-                          for (const CsrMatrix* m : {&s, &st})
-                              for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
-                              {
-                                  const Index j = m->cols[us(p)];
-                                  if (!isolated(j) && out.mark[us(j)] != i)
-                                  {
-                                      out.mark[us(j)] = i;
-                                      out.cols.push_back(j);
-                                      out.values.push_back(0);
-                                  }
-                              }
-                      });
+    return build_rows(
+        a.rows, a.rows, s.nonzeros(),
+        [&](Index i, RowScratch& out)
+        {
+            if (isolated(i))
+                return;
+            for (const CsrMatrix* m : {&s, &st})
+                for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
+                {
+                    const Index j = m->cols[us(p)];
+                    if (!isolated(j) && out.mark[us(j)] != i)
+                    {
+                        out.mark[us(j)] = i;
+                        out.cols.push_back(j);
+                    }
+                }
+        },
+        false);
 }
 
 /// Greedy aggregation (Vanek et al. 1996, passes 1 and 2) on the strength graph, in row order.

@@ -7,7 +7,7 @@ Run with Debian's /usr/bin/python3 (package python3-vtk9).
 Output, one record per line, tab-separated:
   dataset <timestep> <file>              (.pvd only, before each dataset's lines)
   points  <count> <sum> <weighted sum>
-  cells   <count> <vertex cells>
+  cells   <count> <vertex cells> <cells whose one point is the point of their own index>
   array   <name> <components> <sum> <weighted sum>
 The weighted sum is sum((k + 1) * v[k]) over the values in file order (point-major), so it
 catches reordered points or components that a plain sum would miss.
@@ -56,7 +56,9 @@ def read_vtu(path):
     print(f"points\t{n}\t{total!r}\t{weighted!r}")
     cells = grid.GetNumberOfCells()
     vertices = sum(1 for c in range(cells) if grid.GetCellType(c) == VTK_VERTEX)
-    print(f"cells\t{cells}\t{vertices}")
+    own = sum(1 for c in range(cells)
+              if grid.GetCell(c).GetNumberOfPoints() == 1 and grid.GetCell(c).GetPointId(0) == c)
+    print(f"cells\t{cells}\t{vertices}\t{own}")
 
     point_data = grid.GetPointData()
     for i in range(point_data.GetNumberOfArrays()):

@@ -106,6 +106,7 @@ struct VtuSummary
     long points = -1;
     double point_sum = 0, point_weighted = 0;
     long cells = -1, vertex_cells = -1;
+    long own_point_cells = -1; ///< cells whose single point is the point of their own index
     struct Array
     {
         int components = 0;
@@ -131,10 +132,11 @@ std::vector<VtuSummary> parse(const std::string& output,
             summaries.back().point_sum = std::strtod(r[2].c_str(), nullptr);
             summaries.back().point_weighted = std::strtod(r[3].c_str(), nullptr);
         }
-        else if (r[0] == "cells" && r.size() == 3 && !summaries.empty())
+        else if (r[0] == "cells" && r.size() == 4 && !summaries.empty())
         {
             summaries.back().cells = std::stol(r[1]);
             summaries.back().vertex_cells = std::stol(r[2]);
+            summaries.back().own_point_cells = std::stol(r[3]);
         }
         else if (r[0] == "array" && r.size() == 5 && !summaries.empty())
         {
@@ -249,6 +251,7 @@ TEST_F(VtkWriterTest, KnownDataReadsBackThroughVtk)
     EXPECT_DOUBLE_EQ(s.point_weighted, point_weighted);
     EXPECT_EQ(s.cells, 5);
     EXPECT_EQ(s.vertex_cells, 5);
+    EXPECT_EQ(s.own_point_cells, 5); // cell i is vertex i (connectivity and offsets distinct)
 
     ASSERT_EQ(s.array_order,
               (std::vector<std::string>{"velocity", "kind", "id", "pressure [Pa] & more"}));
