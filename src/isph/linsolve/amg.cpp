@@ -121,31 +121,74 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
     return c;
 }
 
-/// C = A B (Gustavson; entries in order of first appearance, sums in storage order).
+/// C = A B (Gustavson, two passes; each row on one thread, entries in order of first
+/// appearance, sums in storage order: thread-count independent). Two passes rather than
+/// build_rows: the product is the largest matrix of the set-up, and counting first allocates it
+/// exactly (build_rows' growing per-thread buffers held up to 3x its size at the peak, measured
+/// with massif on the 3D dam break; the two forms took the same time on one thread).
 CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
 {
-    return build_rows(a.rows, b.columns, a.nonzeros(),
-                      [&](Index i, RowScratch& s)
-                      {
-                          for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-                          {
-                              const Index k = a.cols[us(p)];
-                              const Real v = a.values[us(p)];
-                              for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
-                              {
-                                  const Index j = b.cols[us(q)];
-                                  if (s.mark[us(j)] != i)
-                                  {
-                                      s.mark[us(j)] = i;
-                                      s.pos[us(j)] = static_cast<Index>(s.cols.size());
-                                      s.cols.push_back(j);
-                                      s.values.push_back(v * b.values[us(q)]);
-                                  }
-                                  else
-                                      s.values[us(s.pos[us(j)])] += v * b.values[us(q)];
-                              }
-                          }
-                      });
+    CsrMatrix c;
+    c.rows = a.rows;
+    c.columns = b.columns;
+    c.offsets.assign(us(a.rows) + 1, 0);
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+    {
+        std::vector<Index> mark(us(b.columns), -1);
+#pragma omp for schedule(static)
+        for (Index i = 0; i < a.rows; ++i)
+        {
+            Index count = 0;
+            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+            {
+                const Index k = a.cols[us(p)];
+                for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
+                {
+                    const Index j = b.cols[us(q)];
+                    if (mark[us(j)] != i)
+                    {
+                        mark[us(j)] = i;
+                        ++count;
+                    }
+                }
+            }
+            c.offsets[us(i) + 1] = count;
+        }
+    }
+    for (Index i = 0; i < a.rows; ++i)
+        c.offsets[us(i) + 1] += c.offsets[us(i)];
+    c.cols.resize(us(c.offsets.back()));
+    c.values.resize(us(c.offsets.back()));
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+    {
+        std::vector<Index> mark(us(b.columns), -1);
+        std::vector<Index> pos(us(b.columns), 0);
+#pragma omp for schedule(static)
+        for (Index i = 0; i < a.rows; ++i)
+        {
+            Index next = c.offsets[us(i)];
+            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+            {
+                const Index k = a.cols[us(p)];
+                const Real v = a.values[us(p)];
+                for (Index q = b.offsets[us(k)]; q < b.offsets[us(k) + 1]; ++q)
+                {
+                    const Index j = b.cols[us(q)];
+                    if (mark[us(j)] != i)
+                    {
+                        mark[us(j)] = i;
+                        pos[us(j)] = next;
+                        c.cols[us(next)] = j;
+                        c.values[us(next)] = v * b.values[us(q)];
+                        ++next;
+                    }
+                    else
+                        c.values[us(pos[us(j)])] += v * b.values[us(q)];
+                }
+            }
+        }
+    }
+    return c;
 }
 
 /// A^T, columns ascending in each row of the result. Counting sort with one histogram per
