@@ -592,7 +592,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
     else
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
     const Index* offsets = a.offsets.data();
-    const Index* cols = a.cols.data();
+    const ColumnIndex* cols = a.cols.data();
     const Real* values = a.values.data();
     const Real* inv_diag = l.inv_diag.data();
     const Real* old = l.old.data();

@@ -21,7 +21,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
                          std::to_string(y.size()));
 
     const Index* offsets = a.offsets.data();
-    const Index* cols = a.cols.data();
+    const ColumnIndex* cols = a.cols.data();
     const Real* values = a.values.data();
     const Real* xs = x.data();
     Real* ys = y.data();
@@ -39,7 +39,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
 
 double product_bytes(const CsrMatrix& a)
 {
-    return static_cast<double>(a.nonzeros()) * (sizeof(Real) + sizeof(Index)) +
+    return static_cast<double>(a.nonzeros()) * (sizeof(Real) + sizeof(ColumnIndex)) +
            static_cast<double>(a.rows + 1) * sizeof(Index) +
            static_cast<double>(a.rows + a.columns) * sizeof(Real);
 }

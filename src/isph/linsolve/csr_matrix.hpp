@@ -3,6 +3,7 @@
 
 #include "isph/core/types.hpp"
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -15,6 +16,9 @@ namespace isph::linsolve
 /// loop guarded by it is element- or row-wise, or sums fixed blocks).
 constexpr Index parallel_min_work = 16384;
 
+/// Column index of a CsrMatrix entry.
+using ColumnIndex = std::int32_t;
+
 /// Square or rectangular sparse matrix in CSR form. Row r holds columns
 /// cols[offsets[r] .. offsets[r+1]) with values in the same positions. Columns inside a row
 /// need not be sorted, but each column appears at most once per row.
@@ -23,7 +27,10 @@ struct CsrMatrix
     Index rows = 0;
     Index columns = 0;
     std::vector<Index> offsets{0}; ///< size rows + 1
-    std::vector<Index> cols;
+    /// Column indices in 32 bits: a matrix of one process (one MPI rank) has far fewer than
+    /// 2^31 columns (solve() checks), and the PPE's passes are memory-bound, so 12 bytes per
+    /// entry instead of 16 is a quarter less traffic and memory.
+    std::vector<ColumnIndex> cols;
     std::vector<Real> values;
 
     Index nonzeros() const { return static_cast<Index>(cols.size()); }

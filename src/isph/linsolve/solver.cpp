@@ -128,6 +128,9 @@ void check_control(const SolverControl& control)
 void check_system(const CsrMatrix& a, ConstVector b, ConstVector x)
 {
     const auto str = [](auto v) { return std::to_string(v); };
+    if (a.columns > std::numeric_limits<ColumnIndex>::max())
+        throw InputError("linear solver: matrix has " + str(a.columns) +
+                         " columns, more than 32-bit column indices address");
     if (a.rows < 0 || a.rows != a.columns)
         throw InputError("linear solver: matrix is " + str(a.rows) + " x " + str(a.columns) +
                          ", must be square");

@@ -12,7 +12,7 @@ namespace isph::linsolve
 namespace
 {
 
-constexpr char magic[8] = {'I', 'S', 'P', 'H', 'S', 'Y', 'S', '1'};
+constexpr char magic[8] = {'I', 'S', 'P', 'H', 'S', 'Y', 'S', '2'}; // 2: 32-bit columns
 
 template <class T> void put(std::ofstream& out, const std::vector<T>& v)
 {

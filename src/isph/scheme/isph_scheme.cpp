@@ -471,6 +471,10 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
     for (Index k = 0; k < ps.n_wall; ++k)
         if (ps.marker_support[us(k)] >= parameters_.marker_min_support)
             unknown_[us(nf + k)] = m++;
+    if (m > std::numeric_limits<linsolve::ColumnIndex>::max())
+        throw Error(fmt::format("the PPE of this process has {} unknowns, more than the {} its "
+                                "32-bit column indices can address; run with more MPI ranks",
+                                m, std::numeric_limits<linsolve::ColumnIndex>::max()));
     // Row sizes (diagonal + unknown neighbours), then fill; rows in unknown order.
     matrix_.rows = m;
     matrix_.columns = m;
