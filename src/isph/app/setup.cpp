@@ -213,11 +213,34 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                              " m lies inside the fluid regions and on the fluid side of the walls");
     }
     // Walls: layers of each shape, duplicates on shared lattice points resolved to the particle
-    // closest to its own surface.
+    // closest to its own surface, among those whose marker lies on the fluid side of every other
+    // wall. (Where two walls meet, e.g. a side wall flush with a tank's side, the closest one's
+    // mirror image can fall inside the other wall's solid: its marker is then dry or sees the
+    // wrong fluid, and the corner loses its Neumann support.)
     struct Candidate
     {
         geometry::WallParticle<Dim> p;
         int group;
+        bool marker_in_fluid;
+    };
+    const auto marker_in_fluid = [&](const Vec<Dim>& x_v, std::size_t own)
+    {
+        for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+        {
+            if (w == own || config.walls[w].remove_at == 0)
+                continue;
+            const Real sd = s.wall_shapes[w]->closest(x_v).signed_distance;
+            if (s.wall_fluid_inside[w])
+            {
+                Vec<Dim> lo, hi;
+                s.wall_shapes[w]->bounds(lo, hi);
+                if (config.walls[w].open_top && x_v[Dim - 1] > hi[Dim - 1])
+                    continue; // above an open-top container
+            }
+            if ((s.wall_fluid_inside[w] ? -sd : sd) < -tol)
+                return false;
+        }
+        return true;
     };
     std::map<std::array<long, 3>, Candidate> walls;
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
@@ -230,11 +253,14 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
             std::array<long, 3> key{0, 0, 0};
             for (int d = 0; d < Dim; ++d)
                 key[static_cast<std::size_t>(d)] = std::lround(p.position[d] / dp * 4.0);
+            const Candidate c{p, static_cast<int>(w), marker_in_fluid(p.marker, w)};
             auto it = walls.find(key);
             if (it == walls.end())
-                walls.emplace(key, Candidate{p, static_cast<int>(w)});
-            else if (p.wall_distance < it->second.p.wall_distance)
-                it->second = Candidate{p, static_cast<int>(w)};
+                walls.emplace(key, c);
+            else if (c.marker_in_fluid != it->second.marker_in_fluid
+                         ? c.marker_in_fluid
+                         : p.wall_distance < it->second.p.wall_distance)
+                it->second = c;
         }
     }
     // A wall particle must not sit inside another wall's fluid side closer than dp/2 to fluid:

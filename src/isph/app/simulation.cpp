@@ -59,6 +59,10 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.kernel = sph::kernel_type_from_name(c.kernel);
     p.alpha_relax = c.relaxation;
     p.clamp_negative_pressure = c.clamp_negative_pressure;
+    p.wall_free_surface = c.wall_free_surface;
+    p.gradient_rho_0 = c.gradient_reference_density;
+    p.consistent_laplacian = c.consistent_laplacian;
+    p.relaxation_full_support_only = c.relaxation_full_support;
     p.relaxation_reference_dt = c.dt ? *c.dt : c.max_dt;
     p.free_surface_threshold = c.free_surface_threshold;
     using PG = typename scheme::SchemeParameters<Dim>::PressureGradient;

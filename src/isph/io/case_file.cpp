@@ -69,7 +69,8 @@ const KeyList& schema_keys(std::string_view table)
         {"time", {"dt", "cfl", "max_dt", "min_dt", "viscous_number"}},
         {"ppe",
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
-          "preconditioner", "pressure_gradient", "clamp_negative_pressure"}},
+          "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
+          "gradient_reference_density", "consistent_laplacian", "relaxation_full_support"}},
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"boundary", {"slip_ratio", "wall_layers"}},
         {"fluid_region", {"box", "polygon", "extrude"}},
@@ -920,6 +921,10 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         choice(pp, "pressure_gradient", {"hybrid", "corrected", "symmetric", "difference"},
                std::string("hybrid"));
     c.clamp_negative_pressure = boolean(pp, "clamp_negative_pressure", true);
+    c.wall_free_surface = boolean(pp, "wall_free_surface", false);
+    c.gradient_reference_density = boolean(pp, "gradient_reference_density", false);
+    c.consistent_laplacian = boolean(pp, "consistent_laplacian", false);
+    c.relaxation_full_support = boolean(pp, "relaxation_full_support", false);
 
     // [shifting]
     const Table sh = section(r, root, "shifting");
@@ -1321,6 +1326,19 @@ std::string resolved_case_toml(const CaseConfig& c)
        << "preconditioner = " << toml_string(c.preconditioner) << "\n"
        << "pressure_gradient = " << toml_string(c.pressure_gradient) << "\n"
        << "clamp_negative_pressure = " << (c.clamp_negative_pressure ? "true" : "false") << "\n";
+    // The free-surface consistency keys only where they differ from their defaults, so that the
+    // hash of every case written before they existed (old checkpoints, summaries) still matches.
+    const CaseConfig defaults{};
+    const auto flag = [&](const char* key, bool value, bool default_value)
+    {
+        if (value != default_value)
+            os << key << " = " << (value ? "true" : "false") << "\n";
+    };
+    flag("wall_free_surface", c.wall_free_surface, defaults.wall_free_surface);
+    flag("gradient_reference_density", c.gradient_reference_density,
+         defaults.gradient_reference_density);
+    flag("consistent_laplacian", c.consistent_laplacian, defaults.consistent_laplacian);
+    flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
     // [shifting] only when it differs from its defaults (off), so that the hash of every case
     // written before the table existed, and with it old checkpoints and summaries, still match.
     if (c.shifting || c.shifting_coefficient != 2.0 || c.shifting_max != 0.1)

@@ -204,6 +204,8 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
     const auto& u = use_predicted ? ps.velocity_star : ps.velocity;
     const Index nf = ps.n_fluid;
     marker_weights_.assign(marker_neighbors_.indices.size(), 0.0);
+    wall_known_.assign(us(ps.n_wall), 0);
+    const Real surface_density = parameters_.free_surface_threshold * parameters_.rho_0;
     const bool linear = parameters_.linear_marker_interpolation;
     const Real h = parameters_.h, support = kernel_.support();
 #pragma omp parallel
@@ -220,14 +222,16 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
             x_nb.clear();
             psi.clear();
             slot.clear();
-            Real sum_wall = 0;
+            Real sum_wall = 0, density = 0;     // density: sum_j m_j W, fluid and walls
             Vec<Dim> moment = Vec<Dim>::Zero(); // sum over fluid and walls of psi_j (x_j - x_v)
             for (Index a = marker_neighbors_.offsets[us(k)];
                  a < marker_neighbors_.offsets[us(k) + 1]; ++a)
             {
                 const Index j = marker_neighbors_.indices[us(a)];
                 const Vec<Dim> d = ps.position[us(j)] - x_v;
-                const Real w = ps.mass[us(j)] / ps.density[us(j)] * kernel_.value(d.norm());
+                const Real w_ij = kernel_.value(d.norm());
+                const Real w = ps.mass[us(j)] / ps.density[us(j)] * w_ij;
+                density += ps.mass[us(j)] * w_ij;
                 moment += w * d;
                 if (j >= nf)
                 {
@@ -251,6 +255,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 // Dry marker: the wall particle moves with its wall and carries no pressure.
                 ps.marker_velocity[us(k)] = body.velocity;
                 ps.marker_pressure[us(k)] = 0;
+                wall_known_[us(k)] = 1;
             }
             else
             {
@@ -259,9 +264,11 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 const std::span<const Vec<Dim>> xs(x_nb.data(), n_fluid_nb);
                 const std::span<const Real> psi_f(psi.data(), n_fluid_nb);
                 const std::span<Real> ss(s.data(), n_fluid_nb);
+                bool linear_ok = false;
                 if (linear)
-                    boundary::linear_marker_weights<Dim>(x_v, xs, psi_f, h, lattice_moment_det_,
-                                                         parameters_.marker_min_determinant, ss);
+                    linear_ok = boundary::linear_marker_weights<Dim>(
+                        x_v, xs, psi_f, h, lattice_moment_det_, parameters_.marker_min_determinant,
+                        ss);
                 else
                     for (std::size_t j = 0; j < n_fluid_nb; ++j)
                         s[j] = psi[j] / sum_w;
@@ -269,41 +276,56 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 for (std::size_t j = 0; j < n_fluid_nb; ++j)
                     v += s[j] * u[us(marker_neighbors_.indices[us(slot[j])])];
                 ps.marker_velocity[us(k)] = v;
-                // Pressure: the part of the support filled neither by fluid nor by walls is air
-                // at p = 0. It joins the interpolation as one more point, of weight
-                // psi_air = 1 - S_fluid - S_wall, at the centroid of the missing support (a full
-                // lattice support has no first moment: x_air = x_v - moment / psi_air, kept
-                // inside the support). A marker at or above the free surface then reads p -> 0
-                // instead of the pressure of the few fluid particles below it (docs/theory.md).
-                const Real air = std::max<Real>(0.0, 1.0 - sum_w - sum_wall);
-                std::size_t n_p = n_fluid_nb;
-                if (air > parameters_.marker_air_min_share)
+                if (parameters_.wall_free_surface && density < surface_density)
                 {
-                    Vec<Dim> offset = -moment / air;
-                    const Real len = offset.norm();
-                    if (len > support)
-                        offset *= support / len;
-                    x_nb.push_back(x_v + offset);
-                    psi.push_back(air);
-                    n_p += 1;
+                    // Marker on the free surface by the fluid's own criterion: a fluid particle
+                    // there would carry p = 0, so does its image (docs/theory.md, "contact
+                    // line").
+                    ps.marker_pressure[us(k)] = 0;
+                    wall_known_[us(k)] = 1;
                 }
-                const std::span<Real> sp(s.data(), n_p);
-                if (linear)
-                    boundary::linear_marker_weights<Dim>(
-                        x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
-                        std::span<const Real>(psi.data(), n_p), h, lattice_moment_det_,
-                        parameters_.marker_min_determinant, sp);
                 else
-                    for (std::size_t j = 0; j < n_p; ++j)
-                        s[j] = psi[j] / (sum_w + (n_p > n_fluid_nb ? air : 0.0));
-                Real p = 0;
-                for (std::size_t j = 0; j < n_fluid_nb; ++j)
                 {
-                    const Index jj = marker_neighbors_.indices[us(slot[j])];
-                    marker_weights_[us(slot[j])] = s[j];
-                    p += s[j] * ps.pressure[us(jj)];
+                    // Pressure: the part of the support filled neither by fluid nor by walls is air
+                    // at p = 0. It joins the interpolation as one more point, of weight
+                    // psi_air = 1 - S_fluid - S_wall, at the centroid of the missing support (a
+                    // full lattice support has no first moment: x_air = x_v - moment / psi_air,
+                    // kept inside the support). A marker at or above the free surface then reads p
+                    // -> 0 instead of the pressure of the few fluid particles below it
+                    // (docs/theory.md).
+                    const Real air = std::max<Real>(0.0, 1.0 - sum_w - sum_wall);
+                    std::size_t n_p = n_fluid_nb;
+                    const bool use_air = !linear_ok || parameters_.marker_air_with_linear;
+                    if (use_air && air > parameters_.marker_air_min_share)
+                    {
+                        Vec<Dim> offset = -moment / air;
+                        const Real len = offset.norm();
+                        if (len > support)
+                            offset *= support / len;
+                        x_nb.push_back(x_v + offset);
+                        psi.push_back(air);
+                        n_p += 1;
+                    }
+                    const std::span<Real> sp(s.data(), n_p);
+                    if (linear_ok && n_p == n_fluid_nb)
+                        ; // the velocity's linear weights
+                    else if (linear)
+                        boundary::linear_marker_weights<Dim>(
+                            x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
+                            std::span<const Real>(psi.data(), n_p), h, lattice_moment_det_,
+                            parameters_.marker_min_determinant, sp);
+                    else
+                        for (std::size_t j = 0; j < n_p; ++j)
+                            s[j] = psi[j] / (sum_w + (n_p > n_fluid_nb ? air : 0.0));
+                    Real p = 0;
+                    for (std::size_t j = 0; j < n_fluid_nb; ++j)
+                    {
+                        const Index jj = marker_neighbors_.indices[us(slot[j])];
+                        marker_weights_[us(slot[j])] = s[j];
+                        p += s[j] * ps.pressure[us(jj)];
+                    }
+                    ps.marker_pressure[us(k)] = p; // the air point carries p = 0
                 }
-                ps.marker_pressure[us(k)] = p; // the air point carries p = 0
             }
             // Founding paper eq. 3: v_w = beta M v_v + (1 - beta) R v_v (relative to the wall).
             const Vec<Dim> v_w = boundary::wall_velocity<Dim>(
@@ -413,10 +435,7 @@ template <int Dim> void IsphScheme<Dim>::anchor_free_surface(particles::Particle
         return a;
     };
     auto known = [&](Index j)
-    {
-        return j < nf ? ps.free_surface[us(j)] != 0
-                      : ps.marker_support[us(j - nf)] < parameters_.marker_min_support;
-    };
+    { return j < nf ? ps.free_surface[us(j)] != 0 : wall_known_[us(j - nf)] != 0; };
     std::vector<std::uint8_t> anchored(us(n), 0);
     for (Index i = 0; i < nf; ++i)
     {
@@ -469,7 +488,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
         if (!ps.free_surface[us(i)])
             unknown_[us(i)] = m++;
     for (Index k = 0; k < ps.n_wall; ++k)
-        if (ps.marker_support[us(k)] >= parameters_.marker_min_support)
+        if (!wall_known_[us(k)])
             unknown_[us(nf + k)] = m++;
     // Row sizes (diagonal + unknown neighbours), then fill; rows in unknown order.
     matrix_.rows = m;
@@ -506,6 +525,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
     rhs_.assign(us(m), 0.0);
     const Real rho_0 = parameters_.rho_0;
     const bool flux_neumann = parameters_.wall_flux_neumann;
+    const bool consistent = parameters_.consistent_laplacian;
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < n; ++i)
     {
@@ -520,6 +540,43 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
             // Fluid row: -lap(p)_i = -source_i (sign flipped for a positive diagonal).
             const Vec<Dim>& x_i = ps.position[us(i)];
             Real diag = 0, div_u = 0;
+            // Consistent Laplacian (docs/theory.md, "surface layer"): where a free-surface
+            // neighbour truncates the support, lap(p) - M_i . grad(p) with M_i = sum_j c_ij r_ij
+            // and grad(p) the corrected difference form over the same neighbours is exact for
+            // a linear p (same stencil): c'_ij = c_ij + V_j M_i . B_i^-1 grad_w_ij.
+            bool surface_neighbor = false;
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const auto j = us(fluid_neighbors_.indices[us(a)]);
+                surface_neighbor =
+                    surface_neighbor || (static_cast<Index>(j) < nf && ps.free_surface[j]);
+            }
+            Vec<Dim> m_i = Vec<Dim>::Zero();
+            Mat<Dim> b_inv = Mat<Dim>::Zero();
+            bool correct = false;
+            if (consistent && surface_neighbor)
+            {
+                Mat<Dim> b = Mat<Dim>::Zero();
+                for (Index a = fluid_neighbors_.offsets[us(i)];
+                     a < fluid_neighbors_.offsets[us(i) + 1]; ++a)
+                {
+                    const auto j = us(fluid_neighbors_.indices[us(a)]);
+                    const Vec<Dim> r_ij = x_i - ps.position[j];
+                    const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
+                    const Real f_ij = sph::laplacian_factor<Dim>(r_ij, g, eta2_);
+                    m_i += laplacian_scale_ *
+                           sph::ppe_laplacian_coefficient(ps.mass[j], ps.density[us(i)],
+                                                          ps.density[j], rho_0, f_ij) *
+                           r_ij;
+                    b -= (ps.mass[j] / ps.density[j]) * g * r_ij.transpose();
+                }
+                if (std::abs(b.determinant()) > parameters_.min_correction_determinant)
+                {
+                    b_inv = b.inverse();
+                    correct = true;
+                }
+            }
             for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
                  ++a)
             {
@@ -527,9 +584,11 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 const Vec<Dim> r_ij = x_i - ps.position[j];
                 const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
                 const Real f_ij = sph::laplacian_factor<Dim>(r_ij, g, eta2_);
-                const Real c =
+                Real c =
                     laplacian_scale_ * sph::ppe_laplacian_coefficient(ps.mass[j], ps.density[us(i)],
                                                                       ps.density[j], rho_0, f_ij);
+                if (correct)
+                    c += (ps.mass[j] / ps.density[j]) * m_i.dot(b_inv * g);
                 diag -= c;
                 const Index col = unknown_[j];
                 if (col >= 0)
@@ -549,9 +608,11 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
             }
             matrix_.values[us(diag_pos)] = diag;
             // Asai et al. 2012: source = (rho_0/dt) div u* + alpha (rho_0 - rho_i)/dt^2.
-            rhs_[us(row)] =
-                -sph::ppe_source(gradient_scale_ * div_u, ps.density[us(i)], rho_0,
-                                 parameters_.alpha_relax, dt, parameters_.relaxation_reference_dt);
+            const Real alpha = (parameters_.relaxation_full_support_only && surface_neighbor)
+                                   ? 0.0
+                                   : parameters_.alpha_relax;
+            rhs_[us(row)] = -sph::ppe_source(gradient_scale_ * div_u, ps.density[us(i)], rho_0,
+                                             alpha, dt, parameters_.relaxation_reference_dt);
         }
         else
         {
@@ -629,6 +690,7 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
     const Index nf = ps.n_fluid;
     using PG = typename SchemeParameters<Dim>::PressureGradient;
     const PG gradient = parameters_.pressure_gradient;
+    const bool skip_known_walls = parameters_.wall_free_surface;
     std::vector<Vec<Dim>> wall_pressure_force(us(ps.n_wall), Vec<Dim>::Zero());
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < nf; ++i)
@@ -638,6 +700,7 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
         // Hybrid: the corrected difference form where the support is truncated (free surface),
         // the symmetric form elsewhere.
         const bool truncated = ps.free_surface[us(i)] != 0;
+        const Real rho_difference = parameters_.gradient_rho_0 ? parameters_.rho_0 : rho_i;
         const PG form =
             gradient == PG::hybrid ? (truncated ? PG::corrected : PG::symmetric) : gradient;
         Vec<Dim> grad_p = Vec<Dim>::Zero(); // grad(p)_i / rho_i
@@ -646,6 +709,11 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
              ++a)
         {
             const auto j = us(fluid_neighbors_.indices[us(a)]);
+            // Contact line: a wall particle with p = 0 given (dry or free-surface marker) is no
+            // image of fluid; in a truncated support it would tilt B (docs/theory.md).
+            if (skip_known_walls && form == PG::corrected && static_cast<Index>(j) >= nf &&
+                wall_known_[j - us(nf)])
+                continue;
             const Vec<Dim> r_ij = x_i - ps.position[j];
             const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
             if (form == PG::symmetric)
@@ -654,8 +722,8 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
             else
             {
                 const Real v_j = ps.mass[j] / ps.density[j];
-                grad_p +=
-                    sph::pressure_gradient_difference<Dim>(v_j, p_i, rho_i, ps.pressure[j], g);
+                grad_p += sph::pressure_gradient_difference<Dim>(v_j, p_i, rho_difference,
+                                                                 ps.pressure[j], g);
                 if (form == PG::corrected)
                     moment -= v_j * g * r_ij.transpose();
             }

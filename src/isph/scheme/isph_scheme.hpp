@@ -38,6 +38,23 @@ template <int Dim> struct SchemeParameters
     Real marker_min_determinant = 0.05;
     /// Air share of a marker's support below this is ignored (p = 0 point not added).
     Real marker_air_min_share = 0.02;
+    /// Air point (p = 0) in the marker's pressure interpolation: always, or only where the
+    /// linear weights fall back to Shepard (docs/theory.md, "contact line").
+    bool marker_air_with_linear = true;
+    /// Contact line (docs/theory.md): a wall particle whose marker lies on the free surface by
+    /// the fluid's own criterion (sum_j m_j W(x_v - x_j) < free_surface_threshold rho_0, fluid
+    /// and walls) gets the Dirichlet p = 0, and the corrected gradient of free-surface particles
+    /// leaves out wall particles with p = 0 given (dry or free-surface markers).
+    bool wall_free_surface = false;
+    /// Difference and corrected gradients divide by rho_0 (the projection's density) instead of
+    /// the summation density rho_i (docs/theory.md, "surface layer").
+    bool gradient_rho_0 = false;
+    /// PPE Laplacian made exact for linear fields where a free-surface neighbour truncates the
+    /// support (docs/theory.md): c'_ij = c_ij + V_j M_i . B_i^-1 grad_w_ij, M_i = sum_j c_ij r_ij.
+    bool consistent_laplacian = false;
+    /// The density relaxation term only for particles without a free-surface neighbour (their
+    /// summation density is truncated, not compressed).
+    bool relaxation_full_support_only = false;
     /// Wall rows of the PPE in flux form, p_w = p_v + (rho_0/dt)(u*_v - u_wall).(x_w - x_v), with
     /// the marker's u* on the wall particles in div(u*) (docs/theory.md); false: the hydrostatic
     /// offset rho_0 (g - a).(x_w - x_v) with the mirrored wall velocity in div(u*).
@@ -140,6 +157,8 @@ public:
     Real laplacian_scale() const { return laplacian_scale_; }
     /// Lattice kernel sum sum_j dp^D W_ij of a particle with full support.
     Real lattice_kernel_sum() const { return lattice_sum_; }
+    /// Per wall particle (index k): 1 if its pressure is the Dirichlet p = 0 this step.
+    const std::vector<std::uint8_t>& wall_known() const { return wall_known_; }
     /// The pressure solution vector of the last step (warm start of the next).
     const std::vector<Real>& ppe_solution() const { return x_; }
 
@@ -177,6 +196,8 @@ private:
     /// Pressure interpolation weight s_j of each marker neighbour (0 for walls), aligned with
     /// marker_neighbors_.indices; the wall rows of the PPE use them.
     std::vector<Real> marker_weights_;
+    /// Per wall particle: 1 if its pressure is the Dirichlet p = 0 (dry or free-surface marker).
+    std::vector<std::uint8_t> wall_known_;
     Real lattice_moment_det_ = 1; ///< moment determinant of a full lattice support
     Index wall_guard_count_ = 0;
     Index unanchored_count_ = 0;
