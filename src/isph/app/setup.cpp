@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 namespace isph::app
 {
@@ -213,15 +214,17 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                              " m lies inside the fluid regions and on the fluid side of the walls");
     }
     // Walls: layers of each shape, duplicates on shared lattice points resolved to the particle
-    // closest to its own surface, among those whose marker lies on the fluid side of every other
-    // wall. (Where two walls meet, e.g. a side wall flush with a tank's side, the closest one's
-    // mirror image can fall inside the other wall's solid: its marker is then dry or sees the
-    // wrong fluid, and the corner loses its Neumann support.)
+    // closest to its own surface (its body owns it: force, velocity, slip). Where two walls meet,
+    // e.g. a side wall flush with a tank's side, that particle's mirror image can fall inside the
+    // other wall's solid (a dry marker, or one that sees the wrong fluid: the corner loses its
+    // Neumann support); its geometry (normal, distance, marker) is then taken from a duplicate
+    // whose marker lies on the fluid side of every wall.
     struct Candidate
     {
         geometry::WallParticle<Dim> p;
         int group;
         bool marker_in_fluid;
+        std::optional<geometry::WallParticle<Dim>> geometry; ///< best duplicate in the fluid
     };
     const auto marker_in_fluid = [&](const Vec<Dim>& x_v, std::size_t own)
     {
@@ -253,14 +256,26 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
             std::array<long, 3> key{0, 0, 0};
             for (int d = 0; d < Dim; ++d)
                 key[static_cast<std::size_t>(d)] = std::lround(p.position[d] / dp * 4.0);
-            const Candidate c{p, static_cast<int>(w), marker_in_fluid(p.marker, w)};
+            const bool in_fluid = marker_in_fluid(p.marker, w);
+            Candidate c{p, static_cast<int>(w), in_fluid, std::nullopt};
+            if (in_fluid)
+                c.geometry = p;
             auto it = walls.find(key);
             if (it == walls.end())
+            {
                 walls.emplace(key, c);
-            else if (c.marker_in_fluid != it->second.marker_in_fluid
-                         ? c.marker_in_fluid
-                         : p.wall_distance < it->second.p.wall_distance)
-                it->second = c;
+                continue;
+            }
+            auto& best = it->second;
+            // Geometry in the fluid: the duplicate closest to its own surface.
+            if (in_fluid && (!best.geometry || p.wall_distance < best.geometry->wall_distance))
+                best.geometry = p;
+            if (p.wall_distance < best.p.wall_distance)
+            {
+                best.p = p;
+                best.group = static_cast<int>(w);
+                best.marker_in_fluid = in_fluid;
+            }
         }
     }
     // A wall particle must not sit inside another wall's fluid side closer than dp/2 to fluid:
@@ -278,12 +293,13 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     for (const auto& [key, c] : walls)
     {
         const std::size_t i = fluid.size() + k;
+        const auto& geometry = (!c.marker_in_fluid && c.geometry) ? *c.geometry : c.p;
         ps.position[i] = c.p.position;
         ps.kind[i] = static_cast<std::uint8_t>(Kind::wall);
         ps.id[i] = static_cast<std::int64_t>(i);
-        ps.wall_normal[k] = c.p.wall_normal;
-        ps.wall_distance[k] = c.p.wall_distance;
-        ps.marker[k] = c.p.marker;
+        ps.wall_normal[k] = geometry.wall_normal;
+        ps.wall_distance[k] = geometry.wall_distance;
+        ps.marker[k] = geometry.marker;
         ps.wall_group[k] = c.group;
         ++k;
     }

@@ -127,7 +127,7 @@ struct CaseConfig
     bool clamp_negative_pressure = true; ///< gauge pressure < 0 set to 0 after each solve
     // Free-surface consistency of the still state (docs/theory.md, "contact line" and
     // "surface layer"):
-    bool wall_free_surface = false;          ///< wall images of free-surface markers: p = 0
+    bool wall_free_surface = true;           ///< wall images of free-surface markers: p = 0
     bool gradient_reference_density = false; ///< corrected/difference gradient over rho_0
     bool consistent_laplacian = false;       ///< PPE Laplacian exact for linear p
     bool relaxation_full_support = false;    ///< density relaxation off next to the surface

@@ -921,7 +921,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         choice(pp, "pressure_gradient", {"hybrid", "corrected", "symmetric", "difference"},
                std::string("hybrid"));
     c.clamp_negative_pressure = boolean(pp, "clamp_negative_pressure", true);
-    c.wall_free_surface = boolean(pp, "wall_free_surface", false);
+    c.wall_free_surface = boolean(pp, "wall_free_surface", true);
     c.gradient_reference_density = boolean(pp, "gradient_reference_density", false);
     c.consistent_laplacian = boolean(pp, "consistent_laplacian", false);
     c.relaxation_full_support = boolean(pp, "relaxation_full_support", false);

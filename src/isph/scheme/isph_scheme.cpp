@@ -264,11 +264,9 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 const std::span<const Vec<Dim>> xs(x_nb.data(), n_fluid_nb);
                 const std::span<const Real> psi_f(psi.data(), n_fluid_nb);
                 const std::span<Real> ss(s.data(), n_fluid_nb);
-                bool linear_ok = false;
                 if (linear)
-                    linear_ok = boundary::linear_marker_weights<Dim>(
-                        x_v, xs, psi_f, h, lattice_moment_det_, parameters_.marker_min_determinant,
-                        ss);
+                    boundary::linear_marker_weights<Dim>(x_v, xs, psi_f, h, lattice_moment_det_,
+                                                         parameters_.marker_min_determinant, ss);
                 else
                     for (std::size_t j = 0; j < n_fluid_nb; ++j)
                         s[j] = psi[j] / sum_w;
@@ -295,8 +293,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                     // (docs/theory.md).
                     const Real air = std::max<Real>(0.0, 1.0 - sum_w - sum_wall);
                     std::size_t n_p = n_fluid_nb;
-                    const bool use_air = !linear_ok || parameters_.marker_air_with_linear;
-                    if (use_air && air > parameters_.marker_air_min_share)
+                    if (air > parameters_.marker_air_min_share)
                     {
                         Vec<Dim> offset = -moment / air;
                         const Real len = offset.norm();
@@ -307,9 +304,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                         n_p += 1;
                     }
                     const std::span<Real> sp(s.data(), n_p);
-                    if (linear_ok && n_p == n_fluid_nb)
-                        ; // the velocity's linear weights
-                    else if (linear)
+                    if (linear)
                         boundary::linear_marker_weights<Dim>(
                             x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
                             std::span<const Real>(psi.data(), n_p), h, lattice_moment_det_,

@@ -38,14 +38,11 @@ template <int Dim> struct SchemeParameters
     Real marker_min_determinant = 0.05;
     /// Air share of a marker's support below this is ignored (p = 0 point not added).
     Real marker_air_min_share = 0.02;
-    /// Air point (p = 0) in the marker's pressure interpolation: always, or only where the
-    /// linear weights fall back to Shepard (docs/theory.md, "contact line").
-    bool marker_air_with_linear = true;
     /// Contact line (docs/theory.md): a wall particle whose marker lies on the free surface by
     /// the fluid's own criterion (sum_j m_j W(x_v - x_j) < free_surface_threshold rho_0, fluid
     /// and walls) gets the Dirichlet p = 0, and the corrected gradient of free-surface particles
     /// leaves out wall particles with p = 0 given (dry or free-surface markers).
-    bool wall_free_surface = false;
+    bool wall_free_surface = true;
     /// Difference and corrected gradients divide by rho_0 (the projection's density) instead of
     /// the summation density rho_i (docs/theory.md, "surface layer").
     bool gradient_rho_0 = false;
