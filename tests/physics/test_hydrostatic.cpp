@@ -67,59 +67,7 @@ vtk_interval = 0.5
 series_interval = 0.005
 )";
 
-} // namespace
-
-TEST(Hydrostatic, Tank2DPressureProfileAndWallForce)
-{
-    const std::string out = physics_test::run_case_text(tank_2d, "hydrostatic_2d");
-    const auto probes = physics_test::read_csv(out + "/probes.csv");
-    const auto& t = probes.at("time_s");
-    // The Dirichlet p = 0 sits on the top particle layer, whose centres are dp/2 below the
-    // filled height: the discrete free surface is at H - dp/2 (docs/theory.md).
-    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.01;
-    // Settled: average over the last 0.4 s (the start-up transient of a lattice start decays
-    // within ~0.3 s, about two gravity-wave periods of the tank's first mode).
-    for (const auto& [name, z] : std::vector<std::pair<std::string, double>>{
-             {"z03_Pa", 0.03}, {"z09_Pa", 0.09}, {"z15_Pa", 0.15}, {"z21_Pa", 0.21}})
-    {
-        const double p = physics_test::time_mean(t, probes.at(name), 0.6, 1.0);
-        const double exact = rho * g * (depth - z);
-        // Issue 2: within 2 % of rho g depth over the lower 80 % of the column.
-        EXPECT_NEAR(p, exact, 0.02 * rho * g * depth) << name;
-    }
-    // Force on the right wall: rho g H^2 / 2 per metre of width.
-    const auto forces = physics_test::read_csv(out + "/forces.csv");
-    const double fx =
-        physics_test::time_mean(forces.at("time_s"), forces.at("right_wall_fx_N_per_m"), 0.6, 1.0);
-    EXPECT_NEAR(fx, 0.5 * rho * g * depth * depth, 0.02 * 0.5 * rho * g * depth * depth);
-    // Issue 2 asks for a max speed below 1 % of sqrt(g H) = 0.017 m/s after settling: NOT met.
-    // Cause (docs/theory.md, "Why a still tank does not stay still"): the symmetric pressure
-    // gradient's pairwise repulsion ~ p makes the square lattice dynamically unstable; its most
-    // unstable mode at h/dp = 1.3 is alternate rows sliding along x, invisible to the PPE
-    // (no density change, no divergence), growing at sqrt(0.63 s^-2/Pa * p) = 42/s at the bed
-    // (measured ~30/s). The repacking keeps the particles moving at ~0.03 m/s (median) and up
-    // to 0.34 m/s (surface particles). Fickian shifting ([shifting], off by default) does not
-    // change the growth and gives 0.2-0.3 m/s too; the difference and corrected gradients are
-    // worse (docs/validation.md). This bound only guards against a relapse to the level before
-    // the wall fix (max 0.52 m/s).
-    const auto series = physics_test::read_csv(out + "/series.csv");
-    double vmax = 0;
-    for (std::size_t k = 0; k < series.at("time_s").size(); ++k)
-        if (series.at("time_s")[k] >= 0.6)
-            vmax = std::max(vmax, series.at("max_speed_m_s")[k]);
-    RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
-    EXPECT_LT(vmax, 0.45);
-    std::ifstream in(out + "/summary.json");
-    const auto summary = nlohmann::json::parse(in);
-    EXPECT_EQ(summary["walls"]["max_fluid_particles_inside"].get<long>(), 0);
-    EXPECT_EQ(summary["particles"]["removed_out_of_domain"].get<long>(), 0);
-    // Mass is conserved exactly: no particle is created or removed.
-    EXPECT_EQ(summary["mass"]["relative_change"].get<double>(), 0.0);
-}
-
-TEST(Hydrostatic, Tank3DPressureProfile)
-{
-    const char* tank_3d = R"(
+const char* tank_3d = R"(
 [case]
 name = "hydrostatic_3d"
 dimensions = 3
@@ -151,6 +99,75 @@ position = [0.15, 0.06, 0.14]
 vtk_interval = 0.0
 series_interval = 0.01
 )";
+
+/// Issue 2's still-water criterion: 1 % of sqrt(g H).
+const double still_speed_bound = 0.01 * std::sqrt(9.81 * 0.3);
+
+/// The still-water set of case keys (docs/case-format.md): the lattice at rest is a fixed point.
+const std::vector<std::string> still_water_set{
+    "ppe.pressure_gradient=corrected", "ppe.gradient_reference_density=true",
+    "ppe.consistent_laplacian=true", "ppe.relaxation_full_support=true"};
+
+/// Largest max_speed_m_s of series.csv at or after t0.
+double settled_max_speed(const std::string& out, double t0)
+{
+    const auto series = physics_test::read_csv(out + "/series.csv");
+    double vmax = 0;
+    for (std::size_t k = 0; k < series.at("time_s").size(); ++k)
+        if (series.at("time_s")[k] >= t0)
+            vmax = std::max(vmax, series.at("max_speed_m_s")[k]);
+    return vmax;
+}
+
+} // namespace
+
+TEST(Hydrostatic, Tank2DPressureProfileAndWallForce)
+{
+    const std::string out = physics_test::run_case_text(tank_2d, "hydrostatic_2d");
+    const auto probes = physics_test::read_csv(out + "/probes.csv");
+    const auto& t = probes.at("time_s");
+    // The Dirichlet p = 0 sits on the top particle layer, whose centres are dp/2 below the
+    // filled height: the discrete free surface is at H - dp/2 (docs/theory.md).
+    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.01;
+    // Settled: average over the last 0.4 s (the start-up transient of a lattice start decays
+    // within ~0.3 s, about two gravity-wave periods of the tank's first mode).
+    for (const auto& [name, z] : std::vector<std::pair<std::string, double>>{
+             {"z03_Pa", 0.03}, {"z09_Pa", 0.09}, {"z15_Pa", 0.15}, {"z21_Pa", 0.21}})
+    {
+        const double p = physics_test::time_mean(t, probes.at(name), 0.6, 1.0);
+        const double exact = rho * g * (depth - z);
+        // Issue 2: within 2 % of rho g depth over the lower 80 % of the column.
+        EXPECT_NEAR(p, exact, 0.02 * rho * g * depth) << name;
+    }
+    // Force on the right wall: rho g H^2 / 2 per metre of width.
+    const auto forces = physics_test::read_csv(out + "/forces.csv");
+    const double fx =
+        physics_test::time_mean(forces.at("time_s"), forces.at("right_wall_fx_N_per_m"), 0.6, 1.0);
+    EXPECT_NEAR(fx, 0.5 * rho * g * depth * depth, 0.02 * 0.5 * rho * g * depth * depth);
+    // Issue 2 asks for a max speed below 1 % of sqrt(g H) = 0.017 m/s after settling: met with
+    // the still-water set (Tank2DStillWaterSetStaysStill), NOT with the default. Cause
+    // (docs/theory.md, "Why a still tank does not stay still"): the symmetric pressure gradient's
+    // pairwise repulsion ~ p makes the square lattice dynamically unstable; its most unstable
+    // mode at h/dp = 1.3 is alternate rows sliding along x, invisible to the PPE, growing at
+    // sqrt(0.63 s^-2/Pa * p) = 42/s at the bed (measured ~30/s), seeded by the residual the
+    // symmetric form leaves next to the surface. It keeps the median at ~0.027 m/s. Measured
+    // max 0.21 m/s (surface particles); 0.34 m/s before the contact-line and set-up fixes
+    // (docs/validation.md). Bound 0.30 m/s: a relapse to the contact-line level fails it, the
+    // saturated level (mean of the maximum over the window 0.17 m/s) does not.
+    const double vmax = settled_max_speed(out, 0.6);
+    RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
+    EXPECT_LT(vmax, 0.30);
+    std::ifstream in(out + "/summary.json");
+    const auto summary = nlohmann::json::parse(in);
+    EXPECT_EQ(summary["walls"]["max_fluid_particles_inside"].get<long>(), 0);
+    EXPECT_EQ(summary["particles"]["removed_out_of_domain"].get<long>(), 0);
+    // Mass is conserved exactly: no particle is created or removed.
+    EXPECT_EQ(summary["mass"]["relative_change"].get<double>(), 0.0);
+}
+
+TEST(Hydrostatic, Tank3DPressureProfile)
+{
+
     const std::string out = physics_test::run_case_text(tank_3d, "hydrostatic_3d");
     const auto probes = physics_test::read_csv(out + "/probes.csv");
     const auto& t = probes.at("time_s");
@@ -161,14 +178,12 @@ series_interval = 0.01
         const double p = physics_test::time_mean(t, probes.at(name), 0.3, 0.6);
         EXPECT_NEAR(p, rho * g * (depth - z), 0.02 * rho * g * depth) << name;
     }
-    // Speed: the same lattice shear mode as in 2D (docs/validation.md): max 0.29 / 0.34 m/s
-    // (mean / max of the max speed over 0.3-0.6 s) against the issue's 0.017 m/s. Guard against
-    // a relapse only (a blow-up, or the 2D pre-wall-fix level of 0.52 m/s).
-    const auto series = physics_test::read_csv(out + "/series.csv");
-    double vmax = 0;
-    for (std::size_t k = 0; k < series.at("time_s").size(); ++k)
-        if (series.at("time_s")[k] >= 0.3)
-            vmax = std::max(vmax, series.at("max_speed_m_s")[k]);
+    // Speed: the same lattice shear mode as in 2D (docs/validation.md): max 0.22 / 0.29 m/s
+    // (mean / max of the max speed over 0.3-0.6 s; 0.29 / 0.34 before the contact-line fix)
+    // against the issue's 0.017 m/s, which the still-water set meets
+    // (Tank3DStillWaterSetStaysStill). Guard against a relapse only (a blow-up, or the 2D
+    // pre-wall-fix level of 0.52 m/s).
+    const double vmax = settled_max_speed(out, 0.3);
     RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
     EXPECT_LT(vmax, 0.45);
     std::ifstream in(out + "/summary.json");
@@ -257,7 +272,7 @@ slip_ratio = 1.0
     std::printf("still lattice, one step: max |a| = %.4f m/s^2 (fluid, below the top 4 rows), "
                 "max |p - rho g (H - dp/2 - z)| = %.1f Pa (fluid), %.1f Pa (wet walls)\n",
                 worst_acc, worst_fluid_p, worst_wall_p);
-    // Measured 0.16 m/s^2 (1.7 % of g), 21.6 Pa (fluid) and 21.2 Pa (walls): a common offset of
+    // Measured 0.15 m/s^2 (1.5 % of g), 21.6 Pa (fluid) and 21.3 Pa (walls): a common offset of
     // ~21 Pa (the surface rows' density deficit feeds the relaxation term), no wall-specific
     // error; the acceleration residual is the same at the bed, the side walls and mid-tank.
     // Bounds: 2 % of g for the acceleration (the residual the surface rows leave in the PPE;
@@ -266,4 +281,44 @@ slip_ratio = 1.0
     EXPECT_LT(worst_acc, 0.02 * 9.81);
     EXPECT_LT(worst_fluid_p, 0.01 * rho_g * 0.3);
     EXPECT_LT(worst_wall_p, 0.01 * rho_g * 0.3);
+}
+
+TEST(Hydrostatic, Tank2DStillWaterSetStaysStill)
+{
+    // Issue 2: max speed below 1 % of sqrt(g H) after settling. With the still-water set (the
+    // corrected gradient everywhere over rho_0, the PPE Laplacian exact for linear p next to the
+    // surface, no density relaxation of truncated supports; contact-line walls at p = 0, the
+    // default) the lattice at rest is a fixed point of the step (docs/theory.md): measured
+    // 0.0010 m/s, from the corner particles' slow drift, and the probes within 0.01 %.
+    const std::string out =
+        physics_test::run_case_text(tank_2d, "hydrostatic_2d_still", still_water_set);
+    const auto probes = physics_test::read_csv(out + "/probes.csv");
+    const auto& t = probes.at("time_s");
+    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.01;
+    for (const auto& [name, z] : std::vector<std::pair<std::string, double>>{
+             {"z03_Pa", 0.03}, {"z09_Pa", 0.09}, {"z15_Pa", 0.15}, {"z21_Pa", 0.21}})
+        EXPECT_NEAR(physics_test::time_mean(t, probes.at(name), 0.6, 1.0), rho * g * (depth - z),
+                    0.02 * rho * g * depth)
+            << name;
+    const double vmax = settled_max_speed(out, 0.6);
+    RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
+    EXPECT_LT(vmax, still_speed_bound);
+}
+
+TEST(Hydrostatic, Tank3DStillWaterSetStaysStill)
+{
+    // As in 2D; measured 0.0004 m/s over 0.3-0.6 s.
+    const std::string out =
+        physics_test::run_case_text(tank_3d, "hydrostatic_3d_still", still_water_set);
+    const auto probes = physics_test::read_csv(out + "/probes.csv");
+    const auto& t = probes.at("time_s");
+    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.015;
+    for (const auto& [name, z] :
+         std::vector<std::pair<std::string, double>>{{"z06_Pa", 0.06}, {"z14_Pa", 0.14}})
+        EXPECT_NEAR(physics_test::time_mean(t, probes.at(name), 0.3, 0.6), rho * g * (depth - z),
+                    0.02 * rho * g * depth)
+            << name;
+    const double vmax = settled_max_speed(out, 0.3);
+    RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
+    EXPECT_LT(vmax, still_speed_bound);
 }

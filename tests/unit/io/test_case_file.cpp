@@ -93,6 +93,10 @@ preconditioner = "jacobi"
 pressure_gradient = "difference"
 tolerance = 1e-6
 max_iterations = 500
+wall_free_surface = false
+gradient_reference_density = true
+consistent_laplacian = true
+relaxation_full_support = true
 
 [shifting]
 enabled = true
@@ -241,6 +245,10 @@ void expect_same(const CaseConfig& a, const CaseConfig& b)
     EXPECT_EQ(a.solver, b.solver);
     EXPECT_EQ(a.preconditioner, b.preconditioner);
     EXPECT_EQ(a.pressure_gradient, b.pressure_gradient);
+    EXPECT_EQ(a.wall_free_surface, b.wall_free_surface);
+    EXPECT_EQ(a.gradient_reference_density, b.gradient_reference_density);
+    EXPECT_EQ(a.consistent_laplacian, b.consistent_laplacian);
+    EXPECT_EQ(a.relaxation_full_support, b.relaxation_full_support);
     EXPECT_EQ(a.shifting, b.shifting);
     EXPECT_EQ(a.shifting_coefficient, b.shifting_coefficient);
     EXPECT_EQ(a.shifting_max, b.shifting_max);
@@ -345,6 +353,10 @@ TEST(CaseFile, DamBreak2D)
     EXPECT_EQ(c.solver, "bicgstab");
     EXPECT_EQ(c.preconditioner, "amg");
     EXPECT_EQ(c.pressure_gradient, "hybrid");
+    EXPECT_TRUE(c.wall_free_surface);
+    EXPECT_FALSE(c.gradient_reference_density);
+    EXPECT_FALSE(c.consistent_laplacian);
+    EXPECT_FALSE(c.relaxation_full_support);
     EXPECT_FALSE(c.shifting);
     EXPECT_EQ(c.shifting_coefficient, 2.0);
     EXPECT_EQ(c.shifting_max, 0.1);
@@ -426,6 +438,10 @@ TEST(CaseFile, Bore3D)
     EXPECT_EQ(c.relaxation, 0.05);
     EXPECT_EQ(c.preconditioner, "jacobi");
     EXPECT_EQ(c.pressure_gradient, "difference");
+    EXPECT_FALSE(c.wall_free_surface);
+    EXPECT_TRUE(c.gradient_reference_density);
+    EXPECT_TRUE(c.consistent_laplacian);
+    EXPECT_TRUE(c.relaxation_full_support);
     EXPECT_TRUE(c.shifting);
     EXPECT_EQ(c.shifting_coefficient, 1.5);
     EXPECT_EQ(c.shifting_max, 0.2);
@@ -569,6 +585,13 @@ TEST(CaseFileError, WrongType)
         const std::string text = replace(dambreak, "measure_force = true", "measure_force = 1");
         const InputError e = error_of(text);
         expect_located(e, line_of(text, "measure_force"), "wall[1].measure_force");
+        EXPECT_TRUE(has(e, "expected a boolean")) << e.what();
+    }
+    {
+        const std::string text = replace(dambreak, "max_iterations = 2000",
+                                         "max_iterations = 2000\nconsistent_laplacian = \"yes\"");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "consistent_laplacian"), "ppe.consistent_laplacian");
         EXPECT_TRUE(has(e, "expected a boolean")) << e.what();
     }
     {
