@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 namespace isph::app
 {
@@ -213,11 +214,36 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                              " m lies inside the fluid regions and on the fluid side of the walls");
     }
     // Walls: layers of each shape, duplicates on shared lattice points resolved to the particle
-    // closest to its own surface.
+    // closest to its own surface (its body owns it: force, velocity, slip). Where two walls meet,
+    // e.g. a side wall flush with a tank's side, that particle's mirror image can fall inside the
+    // other wall's solid (a dry marker, or one that sees the wrong fluid: the corner loses its
+    // Neumann support); its geometry (normal, distance, marker) is then taken from a duplicate
+    // whose marker lies on the fluid side of every wall.
     struct Candidate
     {
         geometry::WallParticle<Dim> p;
         int group;
+        bool marker_in_fluid;
+        std::optional<geometry::WallParticle<Dim>> geometry; ///< best duplicate in the fluid
+    };
+    const auto marker_in_fluid = [&](const Vec<Dim>& x_v, std::size_t own)
+    {
+        for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+        {
+            if (w == own || config.walls[w].remove_at == 0)
+                continue;
+            const Real sd = s.wall_shapes[w]->closest(x_v).signed_distance;
+            if (s.wall_fluid_inside[w])
+            {
+                Vec<Dim> lo, hi;
+                s.wall_shapes[w]->bounds(lo, hi);
+                if (config.walls[w].open_top && x_v[Dim - 1] > hi[Dim - 1])
+                    continue; // above an open-top container
+            }
+            if ((s.wall_fluid_inside[w] ? -sd : sd) < -tol)
+                return false;
+        }
+        return true;
     };
     std::map<std::array<long, 3>, Candidate> walls;
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
@@ -230,11 +256,26 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
             std::array<long, 3> key{0, 0, 0};
             for (int d = 0; d < Dim; ++d)
                 key[static_cast<std::size_t>(d)] = std::lround(p.position[d] / dp * 4.0);
+            const bool in_fluid = marker_in_fluid(p.marker, w);
+            Candidate c{p, static_cast<int>(w), in_fluid, std::nullopt};
+            if (in_fluid)
+                c.geometry = p;
             auto it = walls.find(key);
             if (it == walls.end())
-                walls.emplace(key, Candidate{p, static_cast<int>(w)});
-            else if (p.wall_distance < it->second.p.wall_distance)
-                it->second = Candidate{p, static_cast<int>(w)};
+            {
+                walls.emplace(key, c);
+                continue;
+            }
+            auto& best = it->second;
+            // Geometry in the fluid: the duplicate closest to its own surface.
+            if (in_fluid && (!best.geometry || p.wall_distance < best.geometry->wall_distance))
+                best.geometry = p;
+            if (p.wall_distance < best.p.wall_distance)
+            {
+                best.p = p;
+                best.group = static_cast<int>(w);
+                best.marker_in_fluid = in_fluid;
+            }
         }
     }
     // A wall particle must not sit inside another wall's fluid side closer than dp/2 to fluid:
@@ -252,12 +293,13 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     for (const auto& [key, c] : walls)
     {
         const std::size_t i = fluid.size() + k;
+        const auto& geometry = (!c.marker_in_fluid && c.geometry) ? *c.geometry : c.p;
         ps.position[i] = c.p.position;
         ps.kind[i] = static_cast<std::uint8_t>(Kind::wall);
         ps.id[i] = static_cast<std::int64_t>(i);
-        ps.wall_normal[k] = c.p.wall_normal;
-        ps.wall_distance[k] = c.p.wall_distance;
-        ps.marker[k] = c.p.marker;
+        ps.wall_normal[k] = geometry.wall_normal;
+        ps.wall_distance[k] = geometry.wall_distance;
+        ps.marker[k] = geometry.marker;
         ps.wall_group[k] = c.group;
         ++k;
     }
