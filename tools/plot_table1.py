@@ -4,7 +4,7 @@
 Usage:
   /usr/bin/python3 tools/plot_table1.py --slip DIR --noslip DIR --beta DIR [--beta-value 0.8]
       [--extra LABEL=DIR]... [--case examples/nakao2011/flume_2d.toml] [--out docs/figures]
-      [--prefix flume2d_]
+      [--prefix flume2d_] [--beta-label TEXT]
 
 Each DIR is an `isph run` output folder (summary.json, series.csv, gauges.csv, forces.csv).
 Writes, under --out (PNG, dpi 100):
@@ -14,6 +14,8 @@ Writes, under --out (PNG, dpi 100):
   <prefix>table1.png           bar plot: paper vs isph front speed
   <prefix>table1.md            the same as a markdown table (also printed)
   <prefix>setup.png            the set-up drawn from --case (if given)
+  <prefix>force_peaks.md       signed peak (largest |value|) and its time, raw and low-pass,
+                               per component and condition (also printed)
 Needs Debian's python3-matplotlib (system interpreter).
 """
 import argparse
@@ -88,6 +90,25 @@ def plot_forces(runs, labels, out, prefix):
         plt.close(fig)
         files.append(p)
     return files
+
+
+def force_peaks(runs, labels, out, prefix):
+    """Markdown table of the signed largest-magnitude value and its time per force column."""
+    any_run = next(r for r in runs.values() if r["forces"])
+    cols = [c for c in any_run["forces"] if any(f"_{k}_" in c for k in ("fx", "fz", "my"))
+            and "pressure" not in c and "viscous" not in c]
+    lines = ["| condition | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for key, run in runs.items():
+        f, cells = run["forces"], []
+        for c in cols:
+            k = max((i for i, v in enumerate(f[c]) if v == v), key=lambda i: abs(f[c][i]))
+            cells.append(f"{f[c][k]:.4g} ({f['time_s'][k]:.2f} s)")
+        lines.append(f"| {labels[key]} | " + " | ".join(cells) + " |")
+    md = "\n".join(lines) + "\n"
+    with open(os.path.join(out, f"{prefix}force_peaks.md"), "w") as fh:
+        fh.write(md)
+    print(md)
+    return os.path.join(out, f"{prefix}force_peaks.md")
 
 
 def plot_gauge(runs, labels, out, prefix):
@@ -221,6 +242,7 @@ def main():
     ap.add_argument("--noslip", required=True)
     ap.add_argument("--beta", required=True)
     ap.add_argument("--beta-value", type=float, default=0.8)
+    ap.add_argument("--beta-label", help="legend/table label of the --beta run")
     ap.add_argument("--extra", action="append", default=[],
                     help="LABEL=DIR (split at the last =), table row only")
     ap.add_argument("--case")
@@ -229,10 +251,11 @@ def main():
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     runs = {"slip": load(a.slip), "beta": load(a.beta), "noslip": load(a.noslip)}
-    labels = {"slip": "slip, beta = 1", "beta": f"beta = {a.beta_value}",
+    labels = {"slip": "slip, beta = 1", "beta": a.beta_label or f"beta = {a.beta_value}",
               "noslip": "no-slip, beta = 0"}
     extra = [(e.rsplit("=", 1)[0], load(e.rsplit("=", 1)[1])) for e in a.extra]
     files = plot_forces(runs, labels, a.out, a.prefix)
+    files.append(force_peaks(runs, labels, a.out, a.prefix))
     files.append(plot_gauge(runs, labels, a.out, a.prefix))
     files.append(plot_front(runs, labels, a.out, a.prefix))
     files.append(table(runs, a.beta_value, extra, a.out, a.prefix))
