@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -54,6 +55,26 @@ Real safe_pivot(Real d)
     return (std::isfinite(d) && d != 0) ? d : Real(1);
 }
 
+/// This thread's number and its team's size (0 and 1 outside a parallel region).
+std::pair<int, int> thread_in_team()
+{
+#ifdef _OPENMP
+    return {omp_get_thread_num(), omp_get_num_threads()};
+#else
+    return {0, 1};
+#endif
+}
+
+/// Boundaries of `threads` contiguous shares of the rows [0, rows): share t is
+/// [b[t], b[t + 1]). Fixed by the counts alone, so each row's place is reproducible.
+std::vector<Index> row_shares(Index rows, int threads)
+{
+    std::vector<Index> b(us(threads) + 1);
+    for (int t = 0; t <= threads; ++t)
+        b[us(t)] = rows * t / threads;
+    return b;
+}
+
 /// Per-thread scratch of the row builders: for each column, the row that last touched it and
 /// where that entry sits in the thread's buffer.
 struct RowScratch
@@ -82,17 +103,11 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
     std::vector<Index> first_row;
 #pragma omp parallel if (expected_work >= parallel_min_work)
     {
-        int thread = 0, threads = 1;
-#ifdef _OPENMP
-        thread = omp_get_thread_num();
-        threads = omp_get_num_threads();
-#endif
+        const auto [thread, threads] = thread_in_team();
 #pragma omp single
         {
             scratch.resize(us(threads));
-            first_row.resize(us(threads) + 1);
-            for (int t = 0; t <= threads; ++t)
-                first_row[us(t)] = rows * t / threads;
+            first_row = row_shares(rows, threads);
         }
         RowScratch& own = scratch[us(thread)];
         own.mark.assign(us(columns), -1);
@@ -208,17 +223,11 @@ CsrMatrix transpose(const CsrMatrix& a)
     std::vector<Index> first_row;
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
-        int thread = 0, threads = 1;
-#ifdef _OPENMP
-        thread = omp_get_thread_num();
-        threads = omp_get_num_threads();
-#endif
+        const auto [thread, threads] = thread_in_team();
 #pragma omp single
         {
             next.resize(us(threads));
-            first_row.resize(us(threads) + 1);
-            for (int k = 0; k <= threads; ++k)
-                first_row[us(k)] = a.rows * k / threads;
+            first_row = row_shares(a.rows, threads);
         }
         std::vector<Index>& count = next[us(thread)];
         count.assign(us(a.columns), 0);
