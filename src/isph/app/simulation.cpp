@@ -1195,8 +1195,10 @@ private:
 /// wall particle, each a per-particle part (the SoA fields and their last-good copy) and a part
 /// per neighbour in a full lattice support (the neighbour list, cached kernel terms, the PPE row
 /// and its AMG hierarchy; a wall particle carries only its marker's interpolation terms).
-/// Coefficients fitted to the peak resident memory of 8 runs on 2026-12-14 (2D and 3D, 1 200 to
-/// 88 000 particles, smoothing ratio 1.3, amg): every run within 8 % of the model.
+/// Coefficients refitted (wall part fixed at 150 B + 12 B per neighbour) to the peak resident
+/// memory of the 20 runs of bench/results/2026-12-14-402d095.json (2D and 3D, 1 and 2 threads,
+/// 7 000 to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit columns): every run within
+/// 7 % of the model (docs/benchmarks.md).
 struct MemoryModel
 {
     double fixed = 6.5e6;
@@ -1208,8 +1210,8 @@ MemoryModel memory_model(const io::CaseConfig& config)
     const double neighbours =
         config.dimensions == 2 ? 3.14159 * support * support : 4.18879 * std::pow(support, 3);
     MemoryModel m;
-    m.fluid = 250 + 50 * neighbours;
-    m.wall = 200 + 15 * neighbours;
+    m.fluid = 370 + 36 * neighbours;
+    m.wall = 150 + 12 * neighbours;
     return m;
 }
 
