@@ -108,6 +108,21 @@ const std::vector<std::string> still_water_set{
     "ppe.pressure_gradient=corrected", "ppe.gradient_reference_density=true",
     "ppe.consistent_laplacian=true", "ppe.relaxation_full_support=true"};
 
+/// Settled probe pressures (mean over [t0, t1]) against rho g (depth - z), within issue 2's 2 %
+/// of rho g depth; depth = the filled height less dp / 2 (the discrete surface, docs/theory.md).
+void expect_hydrostatic_probes(const std::string& out, double depth,
+                               const std::vector<std::pair<std::string, double>>& probe_heights,
+                               double t0, double t1)
+{
+    const auto probes = physics_test::read_csv(out + "/probes.csv");
+    const auto& t = probes.at("time_s");
+    const double rho = 1000, g = 9.81;
+    for (const auto& [name, z] : probe_heights)
+        EXPECT_NEAR(physics_test::time_mean(t, probes.at(name), t0, t1), rho * g * (depth - z),
+                    0.02 * rho * g * depth)
+            << name;
+}
+
 /// Largest max_speed_m_s of series.csv at or after t0.
 double settled_max_speed(const std::string& out, double t0)
 {
@@ -292,14 +307,9 @@ TEST(Hydrostatic, Tank2DStillWaterSetStaysStill)
     // 0.0010 m/s, from the corner particles' slow drift, and the probes within 0.01 %.
     const std::string out =
         physics_test::run_case_text(tank_2d, "hydrostatic_2d_still", still_water_set);
-    const auto probes = physics_test::read_csv(out + "/probes.csv");
-    const auto& t = probes.at("time_s");
-    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.01;
-    for (const auto& [name, z] : std::vector<std::pair<std::string, double>>{
-             {"z03_Pa", 0.03}, {"z09_Pa", 0.09}, {"z15_Pa", 0.15}, {"z21_Pa", 0.21}})
-        EXPECT_NEAR(physics_test::time_mean(t, probes.at(name), 0.6, 1.0), rho * g * (depth - z),
-                    0.02 * rho * g * depth)
-            << name;
+    expect_hydrostatic_probes(
+        out, 0.3 - 0.5 * 0.01,
+        {{"z03_Pa", 0.03}, {"z09_Pa", 0.09}, {"z15_Pa", 0.15}, {"z21_Pa", 0.21}}, 0.6, 1.0);
     const double vmax = settled_max_speed(out, 0.6);
     RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
     EXPECT_LT(vmax, still_speed_bound);
@@ -310,14 +320,8 @@ TEST(Hydrostatic, Tank3DStillWaterSetStaysStill)
     // As in 2D; measured 0.0004 m/s over 0.3-0.6 s.
     const std::string out =
         physics_test::run_case_text(tank_3d, "hydrostatic_3d_still", still_water_set);
-    const auto probes = physics_test::read_csv(out + "/probes.csv");
-    const auto& t = probes.at("time_s");
-    const double rho = 1000, g = 9.81, depth = 0.3 - 0.5 * 0.015;
-    for (const auto& [name, z] :
-         std::vector<std::pair<std::string, double>>{{"z06_Pa", 0.06}, {"z14_Pa", 0.14}})
-        EXPECT_NEAR(physics_test::time_mean(t, probes.at(name), 0.3, 0.6), rho * g * (depth - z),
-                    0.02 * rho * g * depth)
-            << name;
+    expect_hydrostatic_probes(out, 0.3 - 0.5 * 0.015, {{"z06_Pa", 0.06}, {"z14_Pa", 0.14}}, 0.3,
+                              0.6);
     const double vmax = settled_max_speed(out, 0.3);
     RecordProperty("max_speed_settled_m_s", std::to_string(vmax));
     EXPECT_LT(vmax, still_speed_bound);

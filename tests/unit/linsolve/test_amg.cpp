@@ -185,9 +185,9 @@ TEST(Amg, HierarchyCoarsensToADenseLevel)
 
 // Truncating P must keep each row's sum (so P interpolates constants exactly). For a matrix
 // with zero row sums (a Neumann graph Laplacian with a 25-point stencil whose weights fall off
-// like the SPH Laplacian's, exp(-r^2), so that P has small entries to drop) P 1 = (I - omega D^-1 A) 1 = 1, so A_c 1 = P^T A P 1 = 0: the coarse
-// operator's row sums vanish to round-off with truncation as without, and truncation makes the
-// hierarchy no denser.
+// like the SPH Laplacian's, exp(-r^2), so that P has small entries to drop) P 1 = (I - omega D^-1
+// A) 1 = 1, so A_c 1 = P^T A P 1 = 0: the coarse operator's row sums vanish to round-off with
+// truncation as without, and truncation makes the hierarchy no denser.
 TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
 {
     const Index m = 64;
