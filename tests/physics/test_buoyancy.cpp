@@ -4,14 +4,20 @@
 // forces.csv: the fluid's pressure and viscous pair terms on the girder's wall particles, the
 // same as in the flume runs.
 //
-// The girder tests are DISABLED (2026-12-17) because isph does not pass them yet; the box tests
-// (the same place and size, 90-degree corners) pass. Measured at dp = 0.01 m (2D), default
-// scheme: box F_z 117.721 N/m against rho g V = 117.720 N/m, F_x 0 (3D: 18.5408 N against
-// 18.5409 N); girder F_z 111.8 +- 44.7 N/m over 0.6-1 s against 94.2 N/m (+19 %), max speed
-// 0.11 m/s. Before the wall-guard fix of the same day (docs/theory.md, "wall guard") the box
-// moved at 0.9 m/s and the girder run aborted at 0.44 s. What is left is the slanted faces and
-// the 56-degree corners of the section: wall particles on the square lattice behind a slanted
-// face. Issue 3 stays open on this; run them with --gtest_also_run_disabled_tests.
+// The force is the surface integral -sum p n A over the girder's exact surface ([measure]
+// force_method = "surface", the default; docs/theory.md, "Body forces"). SubmergedBoxPairForce2D
+// keeps the older pair-sum method ("pairs") tested where it is exact: on the lattice.
+//
+// Measured (2026-12-17, session 5): 2D girder at dp = 0.01 m, F_z 94.182 N/m against
+// rho g V = 94.176 N/m (+0.01 %), F_x 0, water at rest (max 0.002 m/s). Before the fixes of the
+// same day (the set-up's fluid lattice next to slanted faces, the wall guard's choice of plane,
+// the surface-integral force) it was 111.8 +- 44.7 N/m. The 3D girder test stays DISABLED: at
+// dp = 0.015 m (the section only 4 particles high) the water next to the right-hand acute
+// corner starts to circulate after 0.1 s (0.2-0.3 m/s) and F_z is 6.3 N against 14.1 N. The 2D
+// section shows the same instability at some spacings (dp 0.0075 and 0.015 m unstable; 0.005,
+// 0.01, 0.0125 and 0.02 m at rest): docs/validation.md. Run it with
+// --gtest_also_run_disabled_tests.
+
 #include "run_helpers.hpp"
 
 #include <gtest/gtest.h>
@@ -206,7 +212,7 @@ Settled settled_force(const std::string& out, const std::string& unit, double t0
 
 } // namespace
 
-TEST(Buoyancy, DISABLED_SubmergedGirder2D)
+TEST(Buoyancy, SubmergedGirder2D)
 {
     const std::string out = physics_test::run_case_text(girder_2d, "buoyancy_2d");
     // Settled: the last 0.4 s, as for the still tank (docs/validation.md).
@@ -215,6 +221,7 @@ TEST(Buoyancy, DISABLED_SubmergedGirder2D)
     RecordProperty("fz_over_rho_g_V", std::to_string(f.fz / buoyancy));
     RecordProperty("fx_over_rho_g_V", std::to_string(f.fx / buoyancy));
     // Issue 3: vertical force rho g V within 2 %, horizontal within 1 % of rho g V.
+    // Measured: 94.182 against 94.176 N/m, F_x 0.
     EXPECT_NEAR(f.fz, buoyancy, 0.02 * buoyancy);
     EXPECT_NEAR(f.fx, 0.0, 0.01 * buoyancy);
 }
@@ -238,6 +245,18 @@ TEST(Buoyancy, SubmergedBox2D)
     RecordProperty("fz_over_rho_g_V", std::to_string(f.fz / buoyancy));
     // Issue 3's bounds: vertical rho g V within 2 %, horizontal within 1 % of rho g V.
     // Measured: 117.721 against 117.720 N/m, F_x 0.
+    EXPECT_NEAR(f.fz, buoyancy, 0.02 * buoyancy);
+    EXPECT_NEAR(f.fx, 0.0, 0.01 * buoyancy);
+}
+
+TEST(Buoyancy, SubmergedBoxPairForce2D)
+{
+    // The pair-sum force: exact while the particles keep their lattice (as here), which is why
+    // it is no longer the default (docs/theory.md, "Body forces").
+    const std::string out = physics_test::run_case_text(box_2d, "buoyancy_box_pairs_2d",
+                                                        {"measure.force_method=\"pairs\""});
+    const Settled f = settled_force(out, "N_per_m", 0.6, 1.0);
+    const double buoyancy = 1000 * 9.81 * 0.2 * 0.06; // N per metre of width
     EXPECT_NEAR(f.fz, buoyancy, 0.02 * buoyancy);
     EXPECT_NEAR(f.fx, 0.0, 0.01 * buoyancy);
 }

@@ -128,6 +128,30 @@ template <int Dim> void check_inside_domain(const io::CaseConfig& config, const 
 
 } // namespace
 
+/// Does x lie on the fluid side of every wall but `own` (walls removed at t = 0 do not count;
+/// above an open-top container counts as its fluid side)? Points on a surface (within tol) do.
+template <int Dim>
+bool on_fluid_side_of_other_walls(const Setup<Dim>& s, const io::CaseConfig& config,
+                                  const Vec<Dim>& x, std::size_t own, Real tol)
+{
+    for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+    {
+        if (w == own || config.walls[w].remove_at == 0)
+            continue;
+        const Real sd = s.wall_shapes[w]->closest(x).signed_distance;
+        if (s.wall_fluid_inside[w])
+        {
+            Vec<Dim> lo, hi;
+            s.wall_shapes[w]->bounds(lo, hi);
+            if (config.walls[w].open_top && x[Dim - 1] > hi[Dim - 1])
+                continue; // above an open-top container
+        }
+        if ((s.wall_fluid_inside[w] ? -sd : sd) < -tol)
+            return false;
+    }
+    return true;
+}
+
 template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
 {
     Setup<Dim> s;
@@ -178,10 +202,14 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                                     config.walls[w].name, config.walls[w].source.line,
                                     point_string<Dim>(x), -d));
                 }
-                if (d < 0.5 * dp - tol)
-                {
-                    keep = false; // closer than dp/2 to a wall surface: would overlap its particles
-                }
+                // The surface splits the lattice: points on the solid side are the wall's
+                // (geometry::wall_layers), points on the fluid side are fluid, so fluid and walls
+                // together fill the lattice with no gap. Axis-aligned walls at multiples of dp
+                // leave every point dp/2 off the surface either way; before, fluid closer than
+                // dp/2 was dropped, which left a void band along slanted faces that the fluid
+                // flowed into (the girder in still water: docs/theory.md, "Set-up").
+                if (d <= tol)
+                    keep = false;
             }
             if (keep)
                 fluid.push_back(x);
@@ -227,24 +255,30 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
         std::optional<geometry::WallParticle<Dim>> geometry; ///< best duplicate in the fluid
     };
     const auto marker_in_fluid = [&](const Vec<Dim>& x_v, std::size_t own)
+    { return on_fluid_side_of_other_walls(s, config, x_v, own, tol); };
+    // Surface elements of the walls whose force is measured (docs/theory.md, "Fluid force on a
+    // body"): cut at spacing dp, normals into the fluid (a container's fluid is inside its
+    // shape); an open container has no lid, and a piece of surface inside another wall's solid
+    // (e.g. a wall's face below the bed it stands on) meets no fluid.
+    for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
     {
-        for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+        if (!config.walls[w].measure_force)
+            continue;
+        const bool container = s.wall_fluid_inside[w];
+        Vec<Dim> lo, hi;
+        s.wall_shapes[w]->bounds(lo, hi);
+        for (auto e : s.wall_shapes[w]->surface_elements(dp))
         {
-            if (w == own || config.walls[w].remove_at == 0)
+            if (container && config.walls[w].open_top && e.normal[Dim - 1] > 0.5 &&
+                e.point[Dim - 1] >= hi[Dim - 1] - tol)
                 continue;
-            const Real sd = s.wall_shapes[w]->closest(x_v).signed_distance;
-            if (s.wall_fluid_inside[w])
-            {
-                Vec<Dim> lo, hi;
-                s.wall_shapes[w]->bounds(lo, hi);
-                if (config.walls[w].open_top && x_v[Dim - 1] > hi[Dim - 1])
-                    continue; // above an open-top container
-            }
-            if ((s.wall_fluid_inside[w] ? -sd : sd) < -tol)
-                return false;
+            if (!on_fluid_side_of_other_walls(s, config, e.point, w, tol))
+                continue;
+            if (container)
+                e.normal = -e.normal;
+            s.bodies[w].surface.push_back(e);
         }
-        return true;
-    };
+    }
     std::map<std::array<long, 3>, Candidate> walls;
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
     {

@@ -23,7 +23,8 @@ template <int Dim> struct Setup
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
     Real front_origin_x = 0;               ///< m
     Real fluid_z_min = 0, fluid_z_max = 0; ///< m, initial fluid vertical extent
-    long dropped_near_wall = 0; ///< fluid lattice points dropped for lying within dp/2 of a wall
+    /// Lattice points of the fluid regions left out for lying on a wall's solid side or surface.
+    long dropped_near_wall = 0;
 };
 
 /// Build the particles of a case (mass and density are set by the caller from the scheme).

@@ -71,6 +71,7 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
                           : c.pressure_gradient == "corrected"  ? PG::corrected
                                                                 : PG::hybrid;
     p.collision_distance = c.collision_distance;
+    p.surface_force = c.force_method == "surface";
     p.shifting = c.shifting;
     p.shifting_coefficient = c.shifting_coefficient;
     p.shifting_max = c.shifting_max;
@@ -693,12 +694,17 @@ private:
         }
         std::string text = fmt::format(
             "# fluid force on each body with measure_force = true{}\n"
-            "# raw: pressure + viscous, the same pair terms that act on the fluid; my: moment "
-            "about the y axis through the body's moment_point, r_z F_x - r_x F_z\n"
+            "# raw: pressure + viscous; pressure: {}; viscous: minus the wall "
+            "terms that act on the fluid; my: moment about the y axis through the body's "
+            "moment_point, r_z F_x - r_x F_z\n"
             "# {}: zero-phase Butterworth low-pass, cut-off {:g} Hz, order {} applied forward "
             "and backward (effective order {}), on the series resampled at {:g} Hz\n",
-            Dim == 2 ? " (2D: per metre of width)" : "", lp, config_.filter_cutoff_hz,
-            config_.filter_order, 2 * config_.filter_order, fs);
+            Dim == 2 ? " (2D: per metre of width)" : "",
+            config_.force_method == "surface"
+                ? "-sum p n A over the wall's surface, p interpolated there (force_method = "
+                  "surface)"
+                : "the fluid-wall pair terms (force_method = pairs)",
+            lp, config_.filter_cutoff_hz, config_.filter_order, 2 * config_.filter_order, fs);
         for (size_t c = 0; c < header.size(); ++c)
             text += (c ? "," : "") + header[c];
         text += "\n";

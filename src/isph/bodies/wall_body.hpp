@@ -2,8 +2,10 @@
 #pragma once
 
 #include "isph/core/types.hpp"
+#include "isph/geometry/shape.hpp"
 
 #include <string>
+#include <vector>
 
 namespace isph::bodies
 {
@@ -19,6 +21,9 @@ template <int Dim> struct WallBody
     bool removed = false;
     Vec<Dim> velocity = Vec<Dim>::Zero();     ///< m/s, rigid translation (fixed walls: 0)
     Vec<Dim> acceleration = Vec<Dim>::Zero(); ///< m/s^2, enters the Neumann pressure condition
+    /// Wetted-surface elements for the pressure force (measure_force bodies only), normals
+    /// pointing into the fluid: F_p = -sum p(x_e) n_e A_e (docs/theory.md, "Body forces").
+    std::vector<geometry::SurfaceElement<Dim>> surface;
 };
 
 /// Fluid load on a body at one step. In 2D per metre of width (N/m, N m/m).

@@ -51,13 +51,38 @@ public:
     const Vec2& lo() const { return lo_; }
     const Vec2& hi() const { return hi_; }
     const Vec2& centroid() const { return centroid_; }
+    bool contains(const Vec2& p) const;
+    /// The edges cut into pieces no longer than `spacing`, normals pointing out of the polygon.
+    std::vector<SurfaceElement<2>> edge_elements(Real spacing) const;
 
 private:
-    bool contains(const Vec2& p) const;
     void check_simple(Real tol2) const;
     std::vector<Vec2> v_;
     Vec2 lo_, hi_, centroid_;
+    bool counter_clockwise_ = true;
 };
+
+/// Number of pieces no longer than `spacing` that a length splits into (at least 1).
+std::size_t pieces(Real length, Real spacing)
+{
+    if (!(spacing > 0))
+        throw InputError("surface elements: spacing must be > 0, got " + std::to_string(spacing));
+    return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / spacing - 1e-9)));
+}
+
+/// lo, the multiples of spacing strictly inside (lo, hi) (ignoring those within 1e-9 spacing of
+/// an end), and hi.
+std::vector<Real> lattice_cuts(Real lo, Real hi, Real spacing)
+{
+    pieces(hi - lo, spacing); // validates spacing
+    std::vector<Real> cuts{lo};
+    const Real tol = 1e-9 * spacing;
+    for (auto k = static_cast<long>(std::floor(lo / spacing)) + 1; k * spacing < hi - tol; ++k)
+        if (k * spacing > lo + tol)
+            cuts.push_back(static_cast<Real>(k) * spacing);
+    cuts.push_back(hi);
+    return cuts;
+}
 
 Polygon2::Polygon2(const std::vector<std::array<Real, 2>>& vertices)
 {
@@ -105,6 +130,29 @@ Polygon2::Polygon2(const std::vector<std::array<Real, 2>>& vertices)
                          " vertices are collinear)");
     check_simple(1e-12 * scale * scale);
     centroid_ = v_[0] + moment / (3 * area2);
+    counter_clockwise_ = area2 > 0;
+}
+
+std::vector<SurfaceElement<2>> Polygon2::edge_elements(Real spacing) const
+{
+    std::vector<SurfaceElement<2>> out;
+    const std::size_t n = v_.size();
+    for (std::size_t i = 0; i < n; ++i)
+    {
+        const Vec2& a = v_[i];
+        const Vec2 ab = v_[(i + 1) % n] - a;
+        const Real length = ab.norm();
+        // Counter-clockwise: the interior is on the left of a -> b, the outward normal on the
+        // right.
+        Vec2 normal(ab.y() / length, -ab.x() / length);
+        if (!counter_clockwise_)
+            normal = -normal;
+        const std::size_t m = pieces(length, spacing);
+        for (std::size_t k = 0; k < m; ++k)
+            out.push_back({a + ab * ((static_cast<Real>(k) + 0.5) / static_cast<Real>(m)), normal,
+                           length / static_cast<Real>(m)});
+    }
+    return out;
 }
 
 void Polygon2::check_simple(Real tol2) const
@@ -239,6 +287,39 @@ public:
 
     Vec<Dim> centroid() const override { return (lo_ + hi_) / 2; }
 
+    std::vector<SurfaceElement<Dim>> surface_elements(Real spacing) const override
+    {
+        // Each face is cut at the multiples of `spacing` (the cell faces of the global particle
+        // lattice), so that where a wall meets another on a lattice plane (a side wall standing
+        // on a bed) no element straddles the junction.
+        std::array<std::vector<Real>, Dim> cuts;
+        for (int d = 0; d < Dim; ++d)
+            cuts[static_cast<std::size_t>(d)] = lattice_cuts(lo_[d], hi_[d], spacing);
+        std::vector<SurfaceElement<Dim>> out;
+        for (int d = 0; d < Dim; ++d)
+            for (int side = 0; side < 2; ++side)
+            {
+                // The face x_d = lo_d (normal -e_d) or hi_d (+e_d), cut along the other axes.
+                const int a = (d + 1) % Dim, b = (d + 2) % Dim;
+                const auto& ca = cuts[static_cast<std::size_t>(a)];
+                const std::vector<Real> one{0, 1};
+                const auto& cb = Dim == 3 ? cuts[static_cast<std::size_t>(b)] : one;
+                Vec<Dim> normal = Vec<Dim>::Zero();
+                normal[d] = side == 0 ? -1 : 1;
+                for (std::size_t i = 0; i + 1 < ca.size(); ++i)
+                    for (std::size_t j = 0; j + 1 < cb.size(); ++j)
+                    {
+                        Vec<Dim> x;
+                        x[d] = side == 0 ? lo_[d] : hi_[d];
+                        x[a] = 0.5 * (ca[i] + ca[i + 1]);
+                        if constexpr (Dim == 3)
+                            x[b] = 0.5 * (cb[j] + cb[j + 1]);
+                        out.push_back({x, normal, (ca[i + 1] - ca[i]) * (cb[j + 1] - cb[j])});
+                    }
+            }
+        return out;
+    }
+
 private:
     Vec<Dim> lo_, hi_;
 };
@@ -254,6 +335,10 @@ public:
         hi = poly_.hi();
     }
     Vec2 centroid() const override { return poly_.centroid(); }
+    std::vector<SurfaceElement<2>> surface_elements(Real spacing) const override
+    {
+        return poly_.edge_elements(spacing);
+    }
 
 private:
     Polygon2 poly_;
@@ -317,6 +402,36 @@ public:
     Vec<3> centroid() const override
     {
         return Vec<3>(poly_.centroid()[0], (y_from_ + y_to_) / 2, poly_.centroid()[1]);
+    }
+
+    std::vector<SurfaceElement<3>> surface_elements(Real spacing) const override
+    {
+        std::vector<SurfaceElement<3>> out;
+        // Side faces: each edge piece of the section times pieces along y.
+        const std::size_t ny = pieces(y_to_ - y_from_, spacing);
+        const Real dy = (y_to_ - y_from_) / static_cast<Real>(ny);
+        for (const auto& e : poly_.edge_elements(spacing))
+            for (std::size_t j = 0; j < ny; ++j)
+                out.push_back(
+                    {Vec<3>(e.point[0], y_from_ + (static_cast<Real>(j) + 0.5) * dy, e.point[1]),
+                     Vec<3>(e.normal[0], 0, e.normal[1]), e.area * dy});
+        // End caps: the section on a lattice of spacing / 2 (they carry only y forces).
+        const Real c = spacing / 2;
+        const Vec2 size = poly_.hi() - poly_.lo();
+        const std::size_t nx = pieces(size[0], c), nz = pieces(size[1], c);
+        for (std::size_t i = 0; i < nx; ++i)
+            for (std::size_t k = 0; k < nz; ++k)
+            {
+                const Vec2 q = poly_.lo() +
+                               Vec2((static_cast<Real>(i) + 0.5) * size[0] / static_cast<Real>(nx),
+                                    (static_cast<Real>(k) + 0.5) * size[1] / static_cast<Real>(nz));
+                if (!poly_.contains(q))
+                    continue;
+                const Real area = size[0] * size[1] / static_cast<Real>(nx * nz);
+                out.push_back({Vec<3>(q[0], y_from_, q[1]), Vec<3>(0, -1, 0), area});
+                out.push_back({Vec<3>(q[0], y_to_, q[1]), Vec<3>(0, 1, 0), area});
+            }
+        return out;
     }
 
 private:

@@ -18,6 +18,15 @@ template <int Dim> struct SurfacePoint
     Real signed_distance = 0;
 };
 
+/// A piece of a shape's surface for surface integrals: its midpoint, the unit normal pointing
+/// out of the shape, and its area (2D: length, per metre of width).
+template <int Dim> struct SurfaceElement
+{
+    Vec<Dim> point;
+    Vec<Dim> normal;
+    Real area = 0;
+};
+
 /// A closed shape. Implementations: Box, Polygon (2D), ExtrudedPolygon (3D).
 template <int Dim> class Shape
 {
@@ -30,6 +39,12 @@ public:
     /// Centroid of the section in the x-z plane (2D: the area centroid; 3D: area centroid of
     /// the x-z section, y at the middle of the extent).
     virtual Vec<Dim> centroid() const = 0;
+    /// The surface cut into elements no longer than `spacing` along each face (midpoint rule:
+    /// exact for the integral of a linear field over each flat face). Box faces are cut at the
+    /// multiples of `spacing` (the global lattice's cell faces), polygon edges into equal
+    /// pieces. Prism end caps, which carry only y forces, are cut on a lattice of spacing / 2
+    /// (their area is exact only up to that lattice). Throws isph::InputError if spacing <= 0.
+    virtual std::vector<SurfaceElement<Dim>> surface_elements(Real spacing) const = 0;
 };
 
 /// Axis-aligned box [lo, hi]. Throws isph::InputError unless lo < hi in every component.

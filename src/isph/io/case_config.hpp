@@ -152,6 +152,9 @@ struct CaseConfig
     // [measure]
     Real filter_cutoff_hz = 15.0; ///< zero-phase Butterworth low-pass cut-off of forces
     int filter_order = 2;         ///< Butterworth order (applied forward and backward)
+    /// Pressure force on measured walls (docs/theory.md, "Body forces"): "surface" integrates the
+    /// interpolated pressure over the wall's exact surface; "pairs" sums the fluid-wall pair terms.
+    std::string force_method = "surface";
     /// Front position / gauge arrival: the front is where the water depth exceeds this, m.
     Real front_min_depth = -1; ///< < 0: 2 * spacing
     /// x from which the front speed is measured (default: max x of the initial fluid), m.

@@ -80,7 +80,8 @@ const KeyList& schema_keys(std::string_view table)
           "moment_point", "remove_at"}},
         {"gauge", {"name", "x", "y"}},
         {"probe", {"name", "position"}},
-        {"measure", {"filter_cutoff_hz", "filter_order", "front_min_depth", "front_origin_x"}},
+        {"measure",
+         {"filter_cutoff_hz", "filter_order", "front_min_depth", "front_origin_x", "force_method"}},
         {"output",
          {"vtk_interval", "series_interval", "write_markers", "checkpoint_interval",
           "checkpoint_wall_interval", "checkpoint_keep"}},
@@ -1025,6 +1026,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.filter_order = integer(ms, "filter_order", 1, 8, 2);
     c.front_min_depth = real(ms, "front_min_depth", above(0), "m", -1.0);
     c.front_origin_x = opt_real(ms, "front_origin_x", any_number(), "m");
+    c.force_method = choice(ms, "force_method", {"surface", "pairs"}, std::string("surface"));
 
     // [output]
     const Table out = section(r, root, "output");
@@ -1402,7 +1404,8 @@ std::string resolved_case_toml(const CaseConfig& c)
            << "position = " << point_str(p.position, d) << "\n";
     os << "\n[measure]\n"
        << "filter_cutoff_hz = " << toml_real(c.filter_cutoff_hz) << "\n"
-       << "filter_order = " << c.filter_order << "\n";
+       << "filter_order = " << c.filter_order << "\n"
+       << "force_method = " << toml_string(c.force_method) << "\n";
     if (c.front_min_depth > 0)
         os << "front_min_depth = " << toml_real(c.front_min_depth) << "\n";
     else

@@ -39,14 +39,18 @@ private:
     double start_;
 };
 
-/// The wall particle nearest to x among fluid particle i's neighbours whose piece of wall
-/// surface lies across from x (wall index k, i.e. particle n_fluid + k), or -1 if there is none.
-/// Used by the wall guard and the shifting step's wall check (docs/theory.md, "wall guard").
-/// "Across": the offset of x from the particle's surface point, along the surface, is at most
-/// 0.75 dp. Without that condition a fluid particle beside a convex corner of an obstacle could
-/// pick a wall particle of the other face (a corner particle is equally near both faces and
-/// carries one face's plane), appear to be inside the wall and be moved round the corner: below
-/// a submerged box this displaced the fluid of the first row in the first step.
+/// The wall particle whose surface point is nearest to x among fluid particle i's neighbours
+/// whose piece of wall surface lies across from x (wall index k, i.e. particle n_fluid + k), or
+/// -1 if there is none. Used by the wall guard and the shifting step's wall check
+/// (docs/theory.md, "wall guard"). "Across": the offset of x from the particle's surface point,
+/// along the surface, is at most 0.75 dp. Without that condition a fluid particle beside a convex
+/// corner of an obstacle could pick a wall particle of the other face (a corner particle is
+/// equally near both faces and carries one face's plane), appear to be inside the wall and be
+/// moved round the corner: below a submerged box this displaced the fluid of the first row in
+/// the first step. "Nearest surface point" rather than "nearest particle": the surface points
+/// sample the wall's surface, so the nearest one lies on the face x is really closest to; the
+/// nearest particle can be a corner particle carrying the other face's plane (beside the
+/// 56-degree corners of the girder section this moved fluid 1.4 dp through the deck).
 template <int Dim>
 Index nearest_wall_particle(const particles::ParticleSet<Dim>& ps,
                             const neighbors::NeighborList& neighbors, Index i, const Vec<Dim>& x,
@@ -67,7 +71,7 @@ Index nearest_wall_particle(const particles::ParticleSet<Dim>& ps,
         const Vec<Dim> along = from_surface - from_surface.dot(n) * n;
         if (along.squaredNorm() > max_offset2)
             continue;
-        const Real d2 = (x - ps.position[us(j)]).squaredNorm();
+        const Real d2 = from_surface.squaredNorm();
         if (d2 < best)
         {
             best = d2;
@@ -211,6 +215,47 @@ template <int Dim> void IsphScheme<Dim>::detect_free_surface(particles::Particle
 }
 
 template <int Dim>
+bool IsphScheme<Dim>::pressure_weights(const Vec<Dim>& x_v, const MarkerSupport& support,
+                                       std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi,
+                                       std::vector<Real>& s) const
+{
+    // Marker on the free surface by the fluid's own criterion: a fluid particle there would
+    // carry p = 0, so does its image (docs/theory.md, "contact line").
+    if (parameters_.wall_free_surface &&
+        support.density < parameters_.free_surface_threshold * parameters_.rho_0)
+        return false;
+    // The part of the support filled neither by fluid nor by walls is air at p = 0. It joins
+    // the interpolation as one more point, of weight psi_air = 1 - S_fluid - S_wall, at the
+    // centroid of the missing support (a full lattice support has no first moment: x_air = x_v -
+    // moment / psi_air, kept inside the support). A marker at or above the free surface then
+    // reads p -> 0 instead of the pressure of the few fluid particles below it (docs/theory.md).
+    const std::size_t n_fluid_nb = psi.size();
+    const Real air = std::max<Real>(0.0, 1.0 - support.sum_fluid - support.sum_wall);
+    std::size_t n_p = n_fluid_nb;
+    if (air > parameters_.marker_air_min_share)
+    {
+        Vec<Dim> offset = -support.moment / air;
+        const Real len = offset.norm();
+        if (len > kernel_.support())
+            offset *= kernel_.support() / len;
+        x_nb.push_back(x_v + offset);
+        psi.push_back(air);
+        n_p += 1;
+    }
+    s.resize(n_p);
+    const std::span<Real> sp(s.data(), n_p);
+    if (parameters_.linear_marker_interpolation)
+        boundary::linear_marker_weights<Dim>(x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
+                                             std::span<const Real>(psi.data(), n_p), parameters_.h,
+                                             lattice_moment_det_,
+                                             parameters_.marker_min_determinant, sp);
+    else
+        for (std::size_t j = 0; j < n_p; ++j)
+            s[j] = psi[j] / (support.sum_fluid + (n_p > n_fluid_nb ? air : 0.0));
+    return true;
+}
+
+template <int Dim>
 void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool use_predicted)
 {
     PhaseTimer timer(seconds_[marker_interpolation]);
@@ -218,9 +263,8 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
     const Index nf = ps.n_fluid;
     marker_weights_.assign(marker_neighbors_.indices.size(), 0.0);
     wall_known_.assign(us(ps.n_wall), 0);
-    const Real surface_density = parameters_.free_surface_threshold * parameters_.rho_0;
     const bool linear = parameters_.linear_marker_interpolation;
-    const Real h = parameters_.h, support = kernel_.support();
+    const Real h = parameters_.h;
 #pragma omp parallel
     {
         // Per-thread buffers: the marker's fluid neighbours (and the air point), their kernel
@@ -287,44 +331,13 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 for (std::size_t j = 0; j < n_fluid_nb; ++j)
                     v += s[j] * u[us(marker_neighbors_.indices[us(slot[j])])];
                 ps.marker_velocity[us(k)] = v;
-                if (parameters_.wall_free_surface && density < surface_density)
+                if (!pressure_weights(x_v, {sum_w, sum_wall, density, moment}, x_nb, psi, s))
                 {
-                    // Marker on the free surface by the fluid's own criterion: a fluid particle
-                    // there would carry p = 0, so does its image (docs/theory.md, "contact
-                    // line").
                     ps.marker_pressure[us(k)] = 0;
                     wall_known_[us(k)] = 1;
                 }
                 else
                 {
-                    // Pressure: the part of the support filled neither by fluid nor by walls is air
-                    // at p = 0. It joins the interpolation as one more point, of weight
-                    // psi_air = 1 - S_fluid - S_wall, at the centroid of the missing support (a
-                    // full lattice support has no first moment: x_air = x_v - moment / psi_air,
-                    // kept inside the support). A marker at or above the free surface then reads p
-                    // -> 0 instead of the pressure of the few fluid particles below it
-                    // (docs/theory.md).
-                    const Real air = std::max<Real>(0.0, 1.0 - sum_w - sum_wall);
-                    std::size_t n_p = n_fluid_nb;
-                    if (air > parameters_.marker_air_min_share)
-                    {
-                        Vec<Dim> offset = -moment / air;
-                        const Real len = offset.norm();
-                        if (len > support)
-                            offset *= support / len;
-                        x_nb.push_back(x_v + offset);
-                        psi.push_back(air);
-                        n_p += 1;
-                    }
-                    const std::span<Real> sp(s.data(), n_p);
-                    if (linear)
-                        boundary::linear_marker_weights<Dim>(
-                            x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
-                            std::span<const Real>(psi.data(), n_p), h, lattice_moment_det_,
-                            parameters_.marker_min_determinant, sp);
-                    else
-                        for (std::size_t j = 0; j < n_p; ++j)
-                            s[j] = psi[j] / (sum_w + (n_p > n_fluid_nb ? air : 0.0));
                     Real p = 0;
                     for (std::size_t j = 0; j < n_fluid_nb; ++j)
                     {
@@ -764,22 +777,125 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
     // m = rho_0 dp^D / lattice_sum give V = m / rho = dp^D / lattice_sum instead, hence the
     // factor lattice_sum^2 (1.021 for Wendland C2 at h/dp = 1.3 in 2D: without it the still tank's
     // wall force came out 2.1 % low, row by row).
+    // With the surface method, bodies with surface elements get their pressure force from
+    // add_surface_pressure_loads instead: the pair sum is exact only on the lattice and drifts
+    // with the particle disorder in proportion to the absolute pressure (docs/theory.md).
+    const bool surface = parameters_.surface_force;
     const Real force_scale = gradient_scale_ * lattice_sum_ * lattice_sum_;
-    for_each_fluid_wall_pair(ps,
-                             [&](Index i, Index j, const Vec<Dim>&, const Vec<Dim>& g)
-                             {
-                                 wall_pressure_force[us(j - nf)] +=
-                                     force_scale * ps.mass[us(i)] *
-                                     sph::pressure_gradient_symmetric<Dim>(
-                                         ps.mass[us(j)], ps.pressure[us(i)], ps.density[us(i)],
-                                         ps.pressure[us(j)], ps.density[us(j)], g);
-                             });
+    for_each_fluid_wall_pair(
+        ps,
+        [&](Index i, Index j, const Vec<Dim>&, const Vec<Dim>& g)
+        {
+            if (surface && !bodies_[us(ps.wall_group[us(j - nf)])].surface.empty())
+                return;
+            wall_pressure_force[us(j - nf)] +=
+                force_scale * ps.mass[us(i)] *
+                sph::pressure_gradient_symmetric<Dim>(ps.mass[us(j)], ps.pressure[us(i)],
+                                                      ps.density[us(i)], ps.pressure[us(j)],
+                                                      ps.density[us(j)], g);
+        });
     for (Index k = 0; k < ps.n_wall; ++k)
     {
         const auto b = us(ps.wall_group[us(k)]);
         loads_[b].pressure_force += wall_pressure_force[us(k)];
         loads_[b].pressure_moment_y += bodies::moment_about_y<Dim>(
             ps.position[us(nf + k)] - bodies_[b].moment_point, wall_pressure_force[us(k)]);
+    }
+    if (surface)
+        add_surface_pressure_loads(ps, dt);
+}
+
+template <int Dim>
+void IsphScheme<Dim>::add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt)
+{
+    // F_p = -sum_e p(x_e) n_e A_e over the body's exact surface (midpoint rule per element,
+    // exact for a linear p on flat faces), independent of how the particles are arranged.
+    // p(x_e): the marker interpolation at the probe x_v = x_e + (dp/2) n_e (where a first-layer
+    // wall particle's marker lies), carried to x_e by the Neumann condition of the wall rows.
+    const Index nf = ps.n_fluid;
+    const Real rho_0 = parameters_.rho_0, probe_offset = 0.5 * parameters_.dp;
+    const bool linear = parameters_.linear_marker_interpolation;
+    for (std::size_t b = 0; b < bodies_.size(); ++b)
+    {
+        const auto& body = bodies_[b];
+        const auto& elements = body.surface;
+        if (body.removed || elements.empty())
+            continue;
+        const auto n_elements = static_cast<Index>(elements.size());
+        std::vector<Real> element_pressure(elements.size(), 0.0);
+#pragma omp parallel
+        {
+            std::vector<Index> nb;
+            std::vector<Vec<Dim>> x_nb;
+            std::vector<Real> psi, s;
+#pragma omp for schedule(static)
+            for (Index e = 0; e < n_elements; ++e)
+            {
+                const auto& element = elements[us(e)];
+                const Vec<Dim> x_v = element.point + probe_offset * element.normal;
+                nb.clear();
+                x_nb.clear();
+                psi.clear();
+                MarkerSupport support;
+                grid_.for_each_near(x_v, kernel_.support(),
+                                    [&](Index j, const Vec<Dim>&, Real r)
+                                    {
+                                        const Real w_ij = kernel_.value(r);
+                                        const Real w = ps.mass[us(j)] / ps.density[us(j)] * w_ij;
+                                        support.density += ps.mass[us(j)] * w_ij;
+                                        support.moment += w * (ps.position[us(j)] - x_v);
+                                        if (j >= nf)
+                                        {
+                                            support.sum_wall += w;
+                                            return;
+                                        }
+                                        nb.push_back(j);
+                                        x_nb.push_back(ps.position[us(j)]);
+                                        psi.push_back(w);
+                                        support.sum_fluid += w;
+                                    });
+                if (support.sum_fluid < parameters_.marker_min_support)
+                    continue; // dry: p = 0
+                // The probe's u* (velocity weights without the air point, as for markers).
+                Vec<Dim> u_star = Vec<Dim>::Zero();
+                if (parameters_.wall_flux_neumann)
+                {
+                    s.resize(nb.size());
+                    const std::span<Real> ss(s.data(), nb.size());
+                    if (linear)
+                        boundary::linear_marker_weights<Dim>(
+                            x_v, std::span<const Vec<Dim>>(x_nb.data(), nb.size()),
+                            std::span<const Real>(psi.data(), nb.size()), parameters_.h,
+                            lattice_moment_det_, parameters_.marker_min_determinant, ss);
+                    else
+                        for (std::size_t j = 0; j < nb.size(); ++j)
+                            s[j] = psi[j] / support.sum_fluid;
+                    for (std::size_t j = 0; j < nb.size(); ++j)
+                        u_star += s[j] * ps.velocity_star[us(nb[j])];
+                }
+                if (!pressure_weights(x_v, support, x_nb, psi, s))
+                    continue; // on the free surface: p = 0
+                Real p = 0;
+                for (std::size_t j = 0; j < nb.size(); ++j)
+                    p += s[j] * ps.pressure[us(nb[j])];
+                if (parameters_.wall_flux_neumann)
+                    p += rho_0 / dt *
+                         (u_star - body.velocity - dt * body.acceleration).dot(element.point - x_v);
+                else
+                    p += boundary::wall_pressure_offset<Dim>(
+                        element.point, x_v, rho_0, parameters_.gravity, body.acceleration);
+                element_pressure[us(e)] =
+                    parameters_.clamp_negative_pressure ? std::max<Real>(p, 0.0) : p;
+            }
+        }
+        // Summed in element order (reproducible for any thread count).
+        for (std::size_t e = 0; e < elements.size(); ++e)
+        {
+            const Vec<Dim> f = -element_pressure[e] * elements[e].area * elements[e].normal;
+            loads_[b].pressure_force += f;
+            loads_[b].pressure_moment_y +=
+                bodies::moment_about_y<Dim>(elements[e].point - body.moment_point, f);
+        }
     }
 }
 

@@ -74,6 +74,10 @@ template <int Dim> struct SchemeParameters
     /// moving with its body). 0: off. It stands in for the pairwise repulsion the corrected
     /// gradient lacks and is inactive on any lattice of spacing dp.
     Real collision_distance = 0.8;
+    /// Pressure force on bodies with surface elements (docs/theory.md, "Body forces"): true, the
+    /// integral -sum p(x_e) n_e A_e of the pressure interpolated at the surface; false, the
+    /// symmetric fluid-wall pair terms.
+    bool surface_force = true;
     /// Fickian particle shifting after each move (docs/theory.md): delta r = -D grad C,
     /// D = shifting_coefficient h |u_i| dt, tangential only at and next to the free surface.
     bool shifting = false;
@@ -172,6 +176,24 @@ public:
     const std::vector<Real>& ppe_solution() const { return x_; }
 
 private:
+    /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
+    /// sum m_j W (fluid and walls) and the first moment sum V_j W (x_j - x_v).
+    struct MarkerSupport
+    {
+        Real sum_fluid = 0, sum_wall = 0, density = 0;
+        Vec<Dim> moment = Vec<Dim>::Zero();
+    };
+    /// Pressure interpolation weights at a wetted marker-like point x_v (a marker, or a body's
+    /// surface probe) from its fluid neighbours x_nb, psi (kernel weights V_j W): s_j for each
+    /// of them, the air at p = 0 joining as one more point (docs/theory.md, "Marker
+    /// interpolation"). Returns false if x_v lies on the free surface (p = 0 given).
+    bool pressure_weights(const Vec<Dim>& x_v, const MarkerSupport& support,
+                          std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi,
+                          std::vector<Real>& s) const;
+    /// Pressure force and moment on each body with surface elements (the "surface" method):
+    /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
+    /// by the wall rows' Neumann condition.
+    void add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt);
     /// Call f(i, j, r_ij, grad_w_ij) for every fluid particle i and wall neighbour j, serially
     /// in memory order (fixed summation order for the body loads).
     template <class F> void for_each_fluid_wall_pair(const particles::ParticleSet<Dim>& ps, F&& f)

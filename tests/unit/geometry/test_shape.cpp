@@ -201,6 +201,107 @@ TEST(GeometryShape, ExtrudedGirder)
     expect_closest<3>(*g, Vec<3>(3.1, 0.535, 0.02), 0.05, Vec<3>(3.1, 0.495, 0.05));
 }
 
+/// Moments of a surface: sum A (its area), sum n A (zero for a closed surface) and the tensor
+/// sum x n^T A, which by the divergence theorem is V I for a closed surface of volume V (exact
+/// for the midpoint rule on flat faces, since x is linear).
+template <int Dim> struct SurfaceMoments
+{
+    Real area = 0;
+    Vec<Dim> normal_sum = Vec<Dim>::Zero();
+    Mat<Dim> divergence = Mat<Dim>::Zero();
+    Real max_piece = 0; ///< longest element edge estimate: 2D its length, 3D sqrt(area)
+};
+
+template <int Dim> SurfaceMoments<Dim> moments(const std::vector<SurfaceElement<Dim>>& elements)
+{
+    SurfaceMoments<Dim> m;
+    for (const auto& e : elements)
+    {
+        EXPECT_NEAR(e.normal.norm(), 1.0, tol);
+        m.area += e.area;
+        m.normal_sum += e.area * e.normal;
+        m.divergence += e.area * e.point * e.normal.transpose();
+        m.max_piece = std::max(m.max_piece, Dim == 2 ? e.area : std::sqrt(e.area));
+    }
+    return m;
+}
+
+TEST(GeometryShape, SurfaceElementsOfBoxesAreClosedAndExact)
+{
+    const auto b2 = make_box<2>(Vec<2>(0.1, 0.1), Vec<2>(0.3, 0.16));
+    const auto m2 = moments<2>(b2->surface_elements(0.01));
+    EXPECT_NEAR(m2.area, 2 * (0.2 + 0.06), tol);
+    EXPECT_LT(m2.normal_sum.norm(), tol);
+    EXPECT_LT((m2.divergence - 0.2 * 0.06 * Mat<2>::Identity()).norm(), tol);
+    EXPECT_LE(m2.max_piece, 0.01 + tol);
+    EXPECT_EQ(b2->surface_elements(0.01).size(), 2u * (20 + 6));
+    const auto b3 = make_box<3>(Vec<3>(0, 0, 0), Vec<3>(0.2, 0.15, 0.06));
+    const auto m3 = moments<3>(b3->surface_elements(0.015));
+    EXPECT_NEAR(m3.area, 2 * (0.2 * 0.15 + 0.2 * 0.06 + 0.15 * 0.06), tol);
+    EXPECT_LT(m3.normal_sum.norm(), tol);
+    EXPECT_LT((m3.divergence - 0.2 * 0.15 * 0.06 * Mat<3>::Identity()).norm(), tol);
+}
+
+TEST(GeometryShape, BoxSurfaceElementsAreCutAtLatticePlanes)
+{
+    // A side wall standing below a bed at z = 0 (the still tank's measured wall): no element may
+    // straddle z = 0 or z = 0.3 (multiples of the spacing), so that the elements below the bed
+    // can be left out whole. In 2D an element's area is its extent along the face.
+    const auto b = make_box<2>(Vec<2>(0.3, -0.05), Vec<2>(0.4, 0.5));
+    Real length = 0;
+    for (const auto& e : b->surface_elements(0.015))
+        if (e.normal[0] < -0.5)
+        {
+            length += e.area;
+            EXPECT_LE(e.area, 0.015 + tol);
+            for (const Real plane : {0.0, 0.3})
+                EXPECT_FALSE(e.point[1] - 0.5 * e.area < plane - tol &&
+                             e.point[1] + 0.5 * e.area > plane + tol)
+                    << "element at " << e.point.transpose() << " straddles z = " << plane;
+        }
+    EXPECT_NEAR(length, 0.55, tol);
+}
+
+TEST(GeometryShape, SurfaceElementsOfTheGirderSectionPointOutward)
+{
+    const Vertices g = {{0.1, 0.16}, {0.3, 0.16}, {0.26, 0.1}, {0.14, 0.1}};
+    const Real perimeter = 0.2 + 0.12 + 2 * std::sqrt(0.04 * 0.04 + 0.06 * 0.06);
+    for (const Vertices& v : {g, reversed(g)})
+    {
+        const auto trap = make_polygon(v);
+        const auto elements = trap->surface_elements(0.01);
+        const auto m = moments<2>(elements);
+        EXPECT_NEAR(m.area, perimeter, tol);
+        EXPECT_LT(m.normal_sum.norm(), tol);
+        // Positive V on the diagonal: the normals point out of the section.
+        EXPECT_LT((m.divergence - 0.0096 * Mat<2>::Identity()).norm(), tol);
+        EXPECT_LE(m.max_piece, 0.01 + tol);
+        for (const auto& e : elements)
+        {
+            EXPECT_NEAR(trap->closest(e.point).signed_distance, 0.0, tol);
+            EXPECT_GT(trap->closest(e.point + 1e-3 * e.normal).signed_distance, 0.0);
+        }
+    }
+    // The prism: the side faces carry the x-z moments exactly; the caps (normals +-y, on a
+    // lattice of spacing / 2) only the y one, to within that lattice.
+    const auto prism = make_extruded_polygon(g, 0.045, 0.195);
+    const auto m = moments<3>(prism->surface_elements(0.015));
+    EXPECT_LT(m.normal_sum.norm(), tol);
+    const Real volume = 0.0096 * 0.15;
+    EXPECT_NEAR(m.divergence(0, 0), volume, tol);
+    EXPECT_NEAR(m.divergence(2, 2), volume, tol);
+    EXPECT_NEAR(m.divergence(0, 2), 0.0, tol);
+    EXPECT_NEAR(m.divergence(2, 0), 0.0, tol);
+    // Cap area: within the half-spacing lattice's error, one cell per 0.0075 of perimeter.
+    EXPECT_NEAR(m.divergence(1, 1), volume, perimeter * 0.0075 * 0.15);
+}
+
+TEST(GeometryShape, SurfaceElementsNeedAPositiveSpacing)
+{
+    const auto b = make_box<2>(Vec<2>(0, 0), Vec<2>(1, 1));
+    expect_input_error([&] { b->surface_elements(0.0); }, "spacing must be > 0");
+}
+
 TEST(GeometryShape, FromXzToXz)
 {
     EXPECT_EQ(from_xz<2>(1, 2), Vec<2>(1, 2));

@@ -1046,9 +1046,10 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     EXPECT_EQ(h.find_first_not_of("0123456789abcdef"), std::string::npos);
     EXPECT_EQ(h, fnv1a(isph::io::resolved_case_toml(a)));
     // Pinned: a change here means old checkpoints and summaries no longer match.
-    // Last changed by the 2026-12-17 scheme defaults (corrected gradient, the still-water keys,
-    // [collision]): checkpoints of the older scheme must not be resumed by this one.
-    EXPECT_EQ(h, "4c484ce75e233287");
+    // Last changed by [measure] force_method (2026-12-17, session 5: the surface-integral force,
+    // with the wall guard and set-up changes of the same commit series); before that by the
+    // scheme defaults of session 4 (corrected gradient, the still-water keys, [collision]).
+    EXPECT_EQ(h, "90c3f02083f8736c");
     EXPECT_EQ(h, isph::io::case_hash(parse_case_string(dambreak, "elsewhere/case.toml")));
     // Spelling a default explicitly does not change the case.
     EXPECT_EQ(h, isph::io::case_hash(
