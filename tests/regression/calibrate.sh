@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# CLI regression of `isph calibrate` (< 60 s): a search that must converge, one whose target is
-# not bracketed (exit 2, clear message, no crash) and a bad parameter key (exit 2, no run).
+# CLI regression of `isph calibrate` (< 60 s): a search that must converge, the same search
+# interrupted and resumed (--resume), one whose target is not bracketed (exit 2, clear message,
+# no crash) and a bad parameter key (exit 2, no run).
 # The searched quantity is summary.json's end_time against case.end_time: exactly linear, so the
 # Illinois step must land on the target at the third run.
 # Usage: calibrate.sh ISPH SRC_DIR OUT_DIR
@@ -10,8 +11,8 @@ rm -rf "$out"; mkdir -p "$out"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
 case="$src/cases/dambreak_2d.toml"
 fail=0
-common=(--param case.end_time --range 0.004,0.012 --tolerance 0.001 --max-runs 5
-        --set output.vtk_interval=0 --threads 1 --quiet)
+base=(--param case.end_time --tolerance 0.001 --set output.vtk_interval=0 --threads 1 --quiet)
+common=("${base[@]}" --range 0.004,0.012 --max-runs 5)
 
 "$isph" calibrate "$case" --target end_time=0.007 --out "$out/ok" "${common[@]}" > "$out/ok.log" 2>&1
 rc=$?
@@ -30,6 +31,34 @@ ok = j["status"] == "converged" and abs(j["param_value"] - 0.007) < 1e-6 and j["
 print(("ok  " if ok else "FAIL") + f" converge: status {j['status']}, param {j['param_value']}, runs {j['runs']}")
 sys.exit(0 if ok else 1)
 PY
+
+# --resume: a search stopped after its two ends (exit 3) continues where it stopped, reusing
+# both runs (none repeated), and converges at its third run as the uninterrupted one did.
+"$isph" calibrate "$case" --target end_time=0.007 --out "$out/re" "${base[@]}" --range 0.004,0.012 \
+  --max-runs 2 \
+  > "$out/re1.log" 2>&1
+rc=$?
+[ $rc -eq 3 ] || { echo "FAIL resume: the 2-run search must exit 3, got $rc"; fail=1; }
+"$isph" calibrate "$case" --target end_time=0.007 --out "$out/re" "${common[@]}" --resume \
+  > "$out/re2.log" 2>&1
+rc=$?
+reused=$(grep -c "reused from" "$out/re2.log")
+if [ $rc -ne 0 ] || [ "$reused" -ne 2 ] || [ "$(($(wc -l < "$out/re/calibration.csv") - 1))" -ne 3 ] \
+   || ! cmp -s <(cut -d, -f2 "$out/re/calibration.csv") <(cut -d, -f2 "$out/ok/calibration.csv"); then
+  echo "FAIL resume: exit $rc, $reused reused runs (want 0 and 2), csv: $(cat "$out/re/calibration.csv")"
+  fail=1
+else
+  echo "ok   resume: 2 runs reused, converged at run 2 as without the interruption"
+fi
+# A resumed search that asks for other values (another range) is refused, and runs nothing.
+"$isph" calibrate "$case" --target end_time=0.007 --out "$out/re" "${base[@]}" --resume \
+  --range 0.005,0.012 --max-runs 5 > "$out/re3.log" 2>&1
+rc=$?
+if [ $rc -ne 2 ] || ! grep -q "use another --out" "$out/re3.log"; then
+  echo "FAIL resume mismatch: exit $rc, want 2: $(tail -2 "$out/re3.log")"; fail=1
+else
+  echo "ok   resume mismatch: $(grep -o 'run 0 was made with[^:]*' "$out/re3.log" | head -1)"
+fi
 
 "$isph" calibrate "$case" --target end_time=0.05 --out "$out/nb" "${common[@]}" > "$out/nb.log" 2>&1
 rc=$?

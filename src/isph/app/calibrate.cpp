@@ -64,6 +64,14 @@ struct Trial
     double value = 0;
     double error = 0; ///< (value - target) / |target|
     double wall_s = 0;
+    bool reused = false; ///< --resume: taken from an earlier search's run
+};
+
+/// A row of an earlier search's calibration.csv (--resume).
+struct Recorded
+{
+    double param = 0;
+    double value = 0;
 };
 
 class Search
@@ -77,10 +85,16 @@ public:
         io::read_case_file(o_.case_file, with_param(o_.upper));
         dir_ = o_.out_dir.empty() ? "out/calibrate_" + config.name : o_.out_dir;
         std::filesystem::create_directories(dir_);
-        std::ofstream csv(dir_ + "/calibration.csv", std::ios::trunc);
+        const std::string path = dir_ + "/calibration.csv";
+        if (o_.resume && std::filesystem::exists(path))
+        {
+            read_recorded(path);
+            return;
+        }
+        std::ofstream csv(path, std::ios::trunc);
         if (!csv)
-            throw Error("cannot write " + dir_ + "/calibration.csv");
-        csv << "run,param_value,target_value,target,error\n";
+            throw Error("cannot write " + path);
+        csv << header << "\n";
     }
 
     const std::string& dir() const { return dir_; }
@@ -102,8 +116,18 @@ public:
         run.out_dir = fmt::format("{}/run_{}", dir_, t.run);
         run.threads = o_.threads;
         run.quiet = o_.quiet;
-        std::fprintf(stderr, "isph calibrate: run %d: %s = %s ...\n", t.run, o_.param.c_str(),
-                     format_value(value).c_str());
+        if (static_cast<std::size_t>(t.run) < recorded_.size())
+            return replay(t, config, run.out_dir);
+        const std::string checkpoint = run.out_dir + "/checkpoints/latest";
+        if (o_.resume && std::filesystem::exists(checkpoint))
+        {
+            run.restart = checkpoint; // run_case refuses it if the case differs
+            std::fprintf(stderr, "isph calibrate: run %d: %s = %s, continued from %s ...\n", t.run,
+                         o_.param.c_str(), format_value(value).c_str(), checkpoint.c_str());
+        }
+        else
+            std::fprintf(stderr, "isph calibrate: run %d: %s = %s ...\n", t.run, o_.param.c_str(),
+                         format_value(value).c_str());
         const auto start = std::chrono::steady_clock::now();
         try
         {
@@ -134,6 +158,86 @@ public:
 
     bool within(const Trial& t) const { return std::abs(t.error) <= o_.tolerance; }
 
+    static constexpr const char* header = "run,param_value,target_value,target,error";
+
+    /// --resume: the rows of an earlier search's calibration.csv.
+    void read_recorded(const std::string& path)
+    {
+        std::ifstream in(path);
+        std::string line;
+        if (!std::getline(in, line) || trim(line) != header)
+            throw InputError(path, 1, "",
+                             fmt::format("--resume: not a calibration.csv (expected the header "
+                                         "'{}')",
+                                         header));
+        int line_no = 1;
+        while (std::getline(in, line))
+        {
+            ++line_no;
+            if (trim(line).empty())
+                continue;
+            std::stringstream fields(line);
+            std::string f[5];
+            int n = 0;
+            while (n < 5 && std::getline(fields, f[n], ','))
+                ++n;
+            Recorded r;
+            double run = 0;
+            if (n != 5 || !parse_double(f[0], run) || !parse_double(f[1], r.param) ||
+                !parse_double(f[2], r.value) || run != static_cast<double>(recorded_.size()))
+                throw InputError(path, line_no, "",
+                                 fmt::format("--resume: row '{}' is not run {} of the search "
+                                             "(run,param_value,target_value,target,error)",
+                                             line, recorded_.size()));
+            recorded_.push_back(r);
+        }
+    }
+
+    /// --resume: trial t again from its recorded row, if it is the same run.
+    Trial replay(Trial t, const io::CaseConfig& config, const std::string& run_dir)
+    {
+        const Recorded& r = recorded_[static_cast<std::size_t>(t.run)];
+        const std::string csv = dir_ + "/calibration.csv";
+        if (std::abs(r.param - t.param) > 1e-9 * std::max(1.0, std::abs(t.param)))
+            throw InputError(csv, t.run + 2, "",
+                             fmt::format("--resume: run {} was made with {} = {}, but the search "
+                                         "now asks for {}: the case, --set, --range or --target "
+                                         "differ from the recorded search; use another --out",
+                                         t.run, o_.param, format_value(r.param),
+                                         format_value(t.param)));
+        const std::string summary = run_dir + "/summary.json";
+        std::ifstream in(summary);
+        nlohmann::json j;
+        try
+        {
+            in >> j;
+        }
+        catch (const std::exception&)
+        {
+            throw InputError(summary, 0, "",
+                             fmt::format("--resume: run {} is listed in {} but its summary.json "
+                                         "cannot be read",
+                                         t.run, csv));
+        }
+        const std::string hash = io::case_hash(config);
+        if (j.value("case_hash", std::string()) != hash)
+            throw InputError(summary, 0, "case_hash",
+                             fmt::format("--resume: run {} was made from another case (hash {}, "
+                                         "now {}: a different case file, --set or isph version "
+                                         "defaults); use another --out",
+                                         t.run, j.value("case_hash", std::string("none")), hash));
+        t.value = read_summary_value(summary, o_.target_key);
+        t.error = (t.value - o_.target) / std::abs(o_.target);
+        t.reused = true;
+        std::fprintf(stderr,
+                     "isph calibrate: run %d: %s = %s -> %s = %.6g (target %.6g, error %+.2f%%), "
+                     "reused from %s\n",
+                     t.run, o_.param.c_str(), format_value(t.param).c_str(), o_.target_key.c_str(),
+                     t.value, o_.target, 100 * t.error, run_dir.c_str());
+        trials_.push_back(t);
+        return t;
+    }
+
     const Trial& best() const
     {
         const Trial* b = &trials_.front();
@@ -155,6 +259,7 @@ public:
         j["range"] = {o_.lower, o_.upper};
         j["max_runs"] = o_.max_runs;
         j["method"] = "illinois (modified regula falsi), both ends of the range first";
+        j["resumed"] = o_.resume;
         j["status"] = status;
         j["message"] = message;
         if (!trials_.empty())
@@ -173,6 +278,7 @@ public:
                             {"target_value", t.value},
                             {"error", t.error},
                             {"wall_time_s", t.wall_s},
+                            {"reused", t.reused},
                             {"dir", fmt::format("run_{}", t.run)}});
         j["trials"] = list;
         io::write_file_atomic(dir_ + "/calibration.json", j.dump(2) + "\n");
@@ -182,6 +288,7 @@ private:
     const CalibrateOptions& o_;
     std::string dir_;
     std::vector<Trial> trials_;
+    std::vector<Recorded> recorded_;
 };
 
 } // namespace

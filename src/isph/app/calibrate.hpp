@@ -23,6 +23,10 @@ struct CalibrateOptions
     std::string out_dir;     ///< output folder (default out/calibrate_<case name>)
     int threads = 0;         ///< OpenMP threads of each run (0: default)
     bool quiet = false;      ///< no progress line within a run
+    /// Continue the search recorded in out_dir: runs listed in calibration.csv are reused (their
+    /// parameter value and case must match what the search asks for), and an unfinished run
+    /// with a checkpoint is continued from it.
+    bool resume = false;
 };
 
 /// Parse "key=value" (the --target option) into options.target_key and options.target.
@@ -42,7 +46,9 @@ double read_summary_value(const std::string& summary_path, const std::string& do
 /// Writes DIR/run_<k>/ (each run's outputs), DIR/calibration.csv (one row per run, appended as
 /// it finishes) and DIR/calibration.json (the result). Returns the exit status:
 /// 0 converged; 2 bad input, or the target is not bracketed by the range (message on stderr);
-/// 3 not converged within max_runs (best run reported). Throws InputError / RunAborted / Error
+/// 3 not converged within max_runs (best run reported). With options.resume, the trials already
+/// in DIR/calibration.csv are replayed instead of run (InputError if one does not match the
+/// search). Throws InputError / RunAborted / Error
 /// from the runs themselves (exit 2 / 3 / 4 in main).
 int calibrate(const CalibrateOptions& options);
 

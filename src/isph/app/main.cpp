@@ -74,6 +74,9 @@ int main(int argc, char** argv)
         ->check(CLI::Range(1, 1024));
     calibrate->add_option("--set", overrides, "override a case key (before the parameter)");
     calibrate->add_flag("--quiet", quiet, "no progress line within a run");
+    calibrate->add_flag("--resume", calib.resume,
+                        "continue the search in --out: reuse the runs in its calibration.csv, "
+                        "continue an unfinished run from its checkpoint");
 
     CLI11_PARSE(cli, argc, argv);
     try
