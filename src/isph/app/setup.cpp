@@ -171,6 +171,9 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
             w.moment_point ? vec_from<Dim>(*w.moment_point) : s.wall_shapes.back()->centroid();
         s.bodies.push_back(b);
     }
+    for (std::size_t w = 0; w < s.bodies.size(); ++w)
+        if (!s.wall_fluid_inside[w])
+            s.bodies[w].obstacle_shape = s.wall_shapes[w].get();
     // Fluid: lattice points of each region, on the fluid side of every wall.
     std::vector<Vec<Dim>> fluid;
     for (std::size_t r = 0; r < config.fluid_regions.size(); ++r)

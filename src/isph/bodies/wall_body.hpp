@@ -24,6 +24,10 @@ template <int Dim> struct WallBody
     /// Wetted-surface elements for the pressure force (measure_force bodies only), normals
     /// pointing into the fluid: F_p = -sum p(x_e) n_e A_e (docs/theory.md, "Body forces").
     std::vector<geometry::SurfaceElement<Dim>> surface;
+    /// An obstacle's exact shape (fluid outside it), for the wall guard at its convex corners
+    /// and edges; null for containers and where no shape is known (the guard then uses the wall
+    /// particles' planes). Not owned: the set-up's shape, alive for the whole run.
+    const geometry::Shape<Dim>* obstacle_shape = nullptr;
 };
 
 /// Fluid load on a body at one step. In 2D per metre of width (N/m, N m/m).

@@ -984,20 +984,41 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
     for (Index i = 0; i < nf; ++i)
     {
         Vec<Dim>& x = ps.position[us(i)];
+        const Vec<Dim> x_before = x;
         x += dt * ps.velocity[us(i)];
         // Wall guard (docs/theory.md): the pressure keeps fluid off the walls, except where
         // particles carry the Dirichlet p = 0 (thin jets, spray), which nothing would stop.
-        // A particle closer than min_gap to the surface of its nearest wall particle is put
-        // back at min_gap and loses its velocity into the wall (relative to the wall).
+        // A particle may not move closer than min_gap to the surface of its nearest wall
+        // particle, nor, if it already was closer, any closer than it was; if it would, it is
+        // held at that gap and loses its velocity into the wall (relative to the wall). It is
+        // never pushed away: a particle that starts within min_gap (a lattice cut by a slanted
+        // or off-lattice face) stays where the set-up put it.
         const Index nearest = nearest_wall_particle(ps, fluid_neighbors_, i, x, parameters_.dp);
         if (nearest < 0)
             continue;
         const auto k = us(nearest);
-        const Vec<Dim>& n = ps.wall_normal[k];
-        const Real gap = gap_to_wall_surface(ps, k, x);
-        if (gap < min_gap)
+        Vec<Dim> n = ps.wall_normal[k];
+        Real gap = gap_to_wall_surface(ps, k, x);
+        Real gap_before = gap_to_wall_surface(ps, k, x_before);
+        // An obstacle's exact shape where known: a wall particle carries one face's plane, and
+        // at a convex corner or edge (the girder's deck edges, the ends of a 3D girder) no wall
+        // particle may carry the face a fluid particle is really next to.
+        if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
         {
-            x += (min_gap - gap) * n;
+            const auto s = shape->closest(x);
+            const Vec<Dim> away = x - s.point;
+            const Real len = away.norm();
+            if (len > 1e-9 * parameters_.dp)
+            {
+                gap = s.signed_distance;
+                n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
+                gap_before = shape->closest(x_before).signed_distance;
+            }
+        }
+        const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
+        if (gap < floor)
+        {
+            x += (floor - gap) * n;
             const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
             const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
             if (un < 0)
