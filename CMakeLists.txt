@@ -25,22 +25,24 @@ if(ISPH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Version string recorded in summary.json (git describe when available).
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ISPH_GIT_DESCRIBE
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ISPH_GIT_DESCRIBE)
-  set(ISPH_GIT_DESCRIBE "unknown")
-endif()
+# The commit recorded in summary.json and --version: `git describe` at every build (not at
+# configure time, which left a stale commit in binaries built later from the same build tree).
+set(ISPH_GIT_DESCRIBE_CPP ${CMAKE_BINARY_DIR}/generated/git_describe.cpp)
+add_custom_target(isph_git_describe ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${ISPH_GIT_DESCRIBE_CPP}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_describe.cmake
+  BYPRODUCTS ${ISPH_GIT_DESCRIBE_CPP}
+  COMMENT "git describe")
 
 file(GLOB_RECURSE ISPH_LIB_SOURCES CONFIGURE_DEPENDS src/isph/*.cpp)
 list(FILTER ISPH_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
-add_library(isph_lib STATIC ${ISPH_LIB_SOURCES})
+add_library(isph_lib STATIC ${ISPH_LIB_SOURCES} ${ISPH_GIT_DESCRIBE_CPP})
+add_dependencies(isph_lib isph_git_describe)
 target_include_directories(isph_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(isph_lib PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
   OpenMP::OpenMP_CXX CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(isph_lib PUBLIC
-  ISPH_VERSION="${PROJECT_VERSION}" ISPH_GIT_DESCRIBE="${ISPH_GIT_DESCRIBE}"
+  ISPH_VERSION="${PROJECT_VERSION}"
   ISPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}" ISPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
 
 add_executable(isph src/isph/app/main.cpp)

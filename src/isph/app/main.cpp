@@ -3,6 +3,7 @@
 #include "isph/app/calibrate.hpp"
 #include "isph/app/resources.hpp"
 #include "isph/app/simulation.hpp"
+#include "isph/core/build_info.hpp"
 #include "isph/core/error.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/io/files.hpp"
@@ -19,7 +20,8 @@ int main(int argc, char** argv)
     CLI::App cli{"isph: stabilised incompressible SPH (Asai et al. 2012) with virtual-marker "
                  "walls, for tsunami bores on bridge girders"};
     cli.require_subcommand(1);
-    cli.set_version_flag("--version", std::string(ISPH_VERSION) + " (" + ISPH_GIT_DESCRIBE + ")");
+    cli.set_version_flag("--version",
+                         std::string(ISPH_VERSION) + " (" + build::git_describe() + ")");
 
     std::string case_file, out_dir;
     std::vector<std::string> overrides;

@@ -2,6 +2,7 @@
 
 #include "isph/app/resources.hpp"
 #include "isph/app/setup.hpp"
+#include "isph/core/build_info.hpp"
 #include "isph/core/error.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/io/checkpoint.hpp"
@@ -1164,7 +1165,7 @@ private:
             steps > 0 ? wall / (double(steps) * std::max<Index>(1, ps.n_fluid)) : 0.0;
         j["timing"] = timing;
         j["build"] = {{"version", ISPH_VERSION},
-                      {"git", ISPH_GIT_DESCRIBE},
+                      {"git", build::git_describe()},
                       {"build_type", ISPH_BUILD_TYPE},
                       {"compiler", ISPH_COMPILER},
                       {"threads", omp_get_max_threads()}};
