@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build isph and pass all its tests: the Release build runs every test (unit, physics,
 # regression); a second build with AddressSanitizer + UndefinedBehaviorSanitizer runs the unit,
-# regression and (all but the four longest) physics tests. Installs missing Debian packages
+# regression and (all but the seven longest) physics tests. Installs missing Debian packages
 # first. Idempotent.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -15,8 +15,9 @@ bash "$root/scripts/build.sh" "$root/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithD
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 (cd "$root/build-sanitize" && ctest --output-on-failure -j 1 -L "unit|regression" --timeout 1500)
 # The physics tests under the sanitizers too, all but the longest: the 3D tank and the 3D
-# submerged box, the old-scheme 2D tank, and three wall-shear sweeps. They exercise no code path
-# the others miss (3D: DamBreak3D; obstacles: SubmergedBox2D; the hybrid gradient: the Release
-# run; no-slip walls: NoSlipGivesStokesLayer).
+# submerged box and girder, the old-scheme 2D tank, and three wall-shear sweeps. They exercise no
+# code path the others miss (3D: DamBreak3D; obstacles and the surface-integral force:
+# SubmergedBox2D, SubmergedGirder2D; the hybrid gradient: the Release run; no-slip walls:
+# NoSlipGivesStokesLayer).
 (cd "$root/build-sanitize" && ctest --output-on-failure -j 1 -L physics --timeout 1500 \
-  -E "Tank3DPressureProfile|SubmergedBox3D|Tank2DHybridGradientKeepsItsLatticeMode|NoSlipErrorShrinksWithResolution|FreeSlipHasNoWallShear|BlendLiesBetween")
+  -E "Tank3DPressureProfile|SubmergedBox3D|SubmergedGirder3D|Tank2DHybridGradientKeepsItsLatticeMode|NoSlipErrorShrinksWithResolution|FreeSlipHasNoWallShear|BlendLiesBetween")
