@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# CLI regression of `isph calibrate` (< 60 s): a search that must converge, the same search
-# interrupted and resumed (--resume), one whose target is not bracketed (exit 2, clear message,
+# CLI regression of `isph calibrate` (about 20 s): a search that must converge, the same search
+# interrupted and resumed (--resume, also after SIGTERM mid-run), one whose target is not bracketed (exit 2, clear message,
 # no crash) and a bad parameter key (exit 2, no run).
 # The searched quantity is summary.json's end_time against case.end_time: exactly linear, so the
 # Illinois step must land on the target at the third run.
@@ -58,6 +58,29 @@ if [ $rc -ne 2 ] || ! grep -q "use another --out" "$out/re3.log"; then
   echo "FAIL resume mismatch: exit $rc, want 2: $(tail -2 "$out/re3.log")"; fail=1
 else
   echo "ok   resume mismatch: $(grep -o 'run 0 was made with[^:]*' "$out/re3.log" | head -1)"
+fi
+
+# --resume after SIGTERM: the stopped run leaves a checkpoint and no row; the resumed search
+# continues that run from its checkpoint (not from t = 0) and goes on to converge.
+"$isph" calibrate "$case" --target end_time=0.4 --out "$out/sig" "${base[@]}" --range 0.3,0.5 \
+  --max-runs 5 > "$out/sig1.log" 2>&1 &
+pid=$!
+for _ in $(seq 1200); do
+  [ "$(wc -l < "$out/sig/run_0/series.csv" 2> /dev/null || echo 0)" -ge 12 ] && break
+  sleep 0.1
+done
+kill -TERM $pid 2> /dev/null
+wait $pid
+rc=$?
+"$isph" calibrate "$case" --target end_time=0.4 --out "$out/sig" "${base[@]}" --range 0.3,0.5 \
+  --max-runs 5 --resume > "$out/sig2.log" 2>&1
+rc2=$?
+if [ $rc -ne 5 ] || [ $rc2 -ne 0 ] || ! grep -q "run 0: .*continued from" "$out/sig2.log" \
+   || ! grep -q '"end_time": 0.3' "$out/sig/run_0/summary.json"; then
+  echo "FAIL resume after SIGTERM: exits $rc (want 5) and $rc2 (want 0): $(tail -2 "$out/sig2.log")"
+  fail=1
+else
+  echo "ok   resume after SIGTERM: run 0 continued from its checkpoint, search converged"
 fi
 
 "$isph" calibrate "$case" --target end_time=0.05 --out "$out/nb" "${common[@]}" > "$out/nb.log" 2>&1
