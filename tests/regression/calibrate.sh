@@ -66,7 +66,8 @@ fi
   --max-runs 5 > "$out/sig1.log" 2>&1 &
 pid=$!
 for _ in $(seq 1200); do
-  [ "$(wc -l < "$out/sig/run_0/series.csv" 2> /dev/null || echo 0)" -ge 12 ] && break
+  f="$out/sig/run_0/series.csv"
+  [ -f "$f" ] && [ "$(wc -l < "$f")" -ge 12 ] && break
   sleep 0.1
 done
 kill -TERM $pid 2> /dev/null
