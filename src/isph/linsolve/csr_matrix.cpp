@@ -26,14 +26,26 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
     const Real* xs = x.data();
     Real* ys = y.data();
     const Index rows = a.rows;
-    // Each row is summed by one thread in storage order: the result is thread-count independent.
+    // Each row is summed by one thread in a fixed order: the result is thread-count independent.
+    // Four partial sums (entries 4k, 4k+1, 4k+2, 4k+3) instead of one: a single running sum makes
+    // every entry wait for the previous addition (4 cycles), and the compiler may not reorder it
+    // without -ffast-math; measured on the 2D PPE, a product 2.6x faster (docs/benchmarks.md).
 #pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work)
     for (Index r = 0; r < rows; ++r)
     {
-        Real sum = 0;
-        for (Index p = offsets[r]; p < offsets[r + 1]; ++p)
-            sum += values[p] * xs[cols[p]];
-        ys[r] = sum;
+        Real s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+        const Index last = offsets[r + 1];
+        Index p = offsets[r];
+        for (; p + 4 <= last; p += 4)
+        {
+            s0 += values[p] * xs[cols[p]];
+            s1 += values[p + 1] * xs[cols[p + 1]];
+            s2 += values[p + 2] * xs[cols[p + 2]];
+            s3 += values[p + 3] * xs[cols[p + 3]];
+        }
+        for (; p < last; ++p)
+            s0 += values[p] * xs[cols[p]];
+        ys[r] = (s0 + s1) + (s2 + s3);
     }
 }
 
