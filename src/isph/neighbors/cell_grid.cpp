@@ -123,14 +123,16 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
     list.offsets.assign(static_cast<std::size_t>(n) + 1, 0);
     const int threads =
         static_cast<std::size_t>(n) < parallel_min_items ? 1 : omp_get_max_threads();
-    std::vector<std::vector<std::int32_t>> chunk_indices(static_cast<std::size_t>(threads));
     std::vector<Index> chunk_base(static_cast<std::size_t>(threads) + 1, 0);
 #pragma omp parallel num_threads(threads)
     {
         const int t = omp_get_thread_num();
         const int nt = omp_get_num_threads();
         const Index begin = n * t / nt, end = n * (t + 1) / nt;
-        auto& local = chunk_indices[static_cast<std::size_t>(t)];
+        // The buffer's vector object lives on this thread's stack: kept side by side in a shared
+        // array, the threads' end pointers, written at every push_back, shared a cache line and
+        // the list took 1.8x the CPU time on two threads (perf, docs/benchmarks.md).
+        std::vector<std::int32_t> local;
         local.reserve(static_cast<std::size_t>((end - begin) * (Dim == 2 ? 24 : 64)));
         for (Index q = begin; q < end; ++q)
         {
