@@ -1,7 +1,10 @@
 #include "isph/measure/gauges.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstdint>
+#include <limits>
+#include <vector>
 
 namespace isph::measure
 {
@@ -58,39 +61,90 @@ Real front_position(const particles::ParticleSet<Dim>& ps, Real dp, Real min_dep
 {
     if (ps.n_fluid == 0)
         return std::numeric_limits<Real>::quiet_NaN();
-    // Column counts keyed by (x bin, y bin); the x bins keep their largest particle x.
-    std::map<std::pair<long, long>, long> columns;
-    std::map<long, Real> bin_max_x;
-    for (Index i = 0; i < ps.n_fluid; ++i)
+    // x bins of width dp over the fluid's x range (bounded by the domain: particles that leave
+    // it are removed), each with its largest particle x. Dense arrays and, in 3D, one sort of the
+    // column keys, rather than ordered maps: the maps took ~10 ms per step at 100 000 particles
+    // (docs/benchmarks.md); the result is the same.
+    const auto n = static_cast<std::size_t>(ps.n_fluid);
+    std::vector<long> bx(n), by(n, 0);
+    long x_lo = std::numeric_limits<long>::max(), x_hi = std::numeric_limits<long>::min();
+    long y_lo = 0, y_hi = 0;
+    for (std::size_t i = 0; i < n; ++i)
     {
-        const auto& x = ps.position[static_cast<std::size_t>(i)];
-        const long bx = static_cast<long>(std::floor(x[0] / dp));
-        const long by = Dim == 3 ? static_cast<long>(std::floor(x[1] / dp)) : 0;
-        ++columns[{bx, by}];
-        auto it = bin_max_x.find(bx);
-        if (it == bin_max_x.end() || x[0] > it->second)
-            bin_max_x[bx] = x[0];
+        const auto& x = ps.position[i];
+        bx[i] = static_cast<long>(std::floor(x[0] / dp));
+        x_lo = std::min(x_lo, bx[i]);
+        x_hi = std::max(x_hi, bx[i]);
+        if constexpr (Dim == 3)
+        {
+            by[i] = static_cast<long>(std::floor(x[1] / dp));
+            y_lo = i == 0 ? by[i] : std::min(y_lo, by[i]);
+            y_hi = i == 0 ? by[i] : std::max(y_hi, by[i]);
+        }
     }
-    std::map<long, bool> wet;
-    for (const auto& [key, count] : columns)
-        if (static_cast<Real>(count) * dp >= min_depth * (1 - 1e-9))
-            wet[key.first] = true;
-    if (wet.empty())
-        return std::numeric_limits<Real>::quiet_NaN();
-    // Wet bin nearest to start_x.
+    const auto nx = static_cast<std::size_t>(x_hi - x_lo + 1);
+    std::vector<Real> bin_max_x(nx, -std::numeric_limits<Real>::infinity());
+    for (std::size_t i = 0; i < n; ++i)
+    {
+        Real& m = bin_max_x[static_cast<std::size_t>(bx[i] - x_lo)];
+        m = std::max(m, ps.position[i][0]);
+    }
+    // A column (x bin, y bin) is wet when count * dp >= min_depth.
+    auto is_wet = [&](std::size_t count)
+    { return static_cast<Real>(count) * dp >= min_depth * (1 - 1e-9); };
+    std::vector<std::uint8_t> wet(nx, 0);
+    if constexpr (Dim == 2)
+    {
+        std::vector<long> count(nx, 0);
+        for (std::size_t i = 0; i < n; ++i)
+            ++count[static_cast<std::size_t>(bx[i] - x_lo)];
+        for (std::size_t b = 0; b < nx; ++b)
+            wet[b] = is_wet(static_cast<std::size_t>(count[b])) ? 1 : 0;
+    }
+    else
+    {
+        const auto ny = static_cast<std::uint64_t>(y_hi - y_lo + 1);
+        std::vector<std::uint64_t> key(n);
+        for (std::size_t i = 0; i < n; ++i)
+            key[i] = static_cast<std::uint64_t>(bx[i] - x_lo) * ny +
+                     static_cast<std::uint64_t>(by[i] - y_lo);
+        std::sort(key.begin(), key.end());
+        for (std::size_t a = 0; a < n;)
+        {
+            std::size_t b = a;
+            while (b < n && key[b] == key[a])
+                ++b;
+            if (is_wet(b - a))
+                wet[static_cast<std::size_t>(key[a] / ny)] = 1;
+            a = b;
+        }
+    }
+    // Wet bin nearest to start_x (the smaller on a tie), then downstream while the gaps between
+    // wet bins are at most one dry bin.
     const long start_bin = static_cast<long>(std::floor(start_x / dp));
-    long best = wet.begin()->first;
-    for (const auto& [b, w] : wet)
-        if (std::labs(b - start_bin) < std::labs(best - start_bin))
-            best = b;
-    long last = best;
-    for (auto it = wet.find(best); it != wet.end(); ++it)
+    long best = 0;
+    bool any = false;
+    for (std::size_t b = 0; b < nx; ++b)
     {
-        if (it->first - last > 2) // a gap of more than one dry bin ends the bulk
-            break;
-        last = it->first;
+        const long bin = x_lo + static_cast<long>(b);
+        if (wet[b] && (!any || std::labs(bin - start_bin) < std::labs(best - start_bin)))
+        {
+            best = bin;
+            any = true;
+        }
     }
-    return bin_max_x[last];
+    if (!any)
+        return std::numeric_limits<Real>::quiet_NaN();
+    long last = best;
+    for (long bin = best; bin <= x_hi; ++bin)
+    {
+        if (!wet[static_cast<std::size_t>(bin - x_lo)])
+            continue;
+        if (bin - last > 2) // a gap of more than one dry bin ends the bulk
+            break;
+        last = bin;
+    }
+    return bin_max_x[static_cast<std::size_t>(last - x_lo)];
 }
 
 template Real gauge_level<2>(const particles::ParticleSet<2>&, const neighbors::CellGrid<2>&,
