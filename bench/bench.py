@@ -83,6 +83,27 @@ FULL = {
             "end_time": 1.0,
             "threads": [2],
         },
+        # The same at the founding paper's step: Asai et al. 2012 ran dt = 1 ms at dp = 5 mm,
+        # u dt / dp = 0.6 at 3 m/s (method-notes.md), i.e. cfl = 0.6 dp / h = 0.46 in isph's
+        # dt = cfl h / u_max at h = 1.3 dp (docs/benchmarks.md, "Time step").
+        {
+            "key": "dambreak_headline_2d_0_1s_cfl045",
+            "file": "bench/cases/dambreak_headline_2d.toml",
+            "headline": True,
+            "spacings": [0.02, 0.01],
+            "end_time": 1.0,
+            "threads": [2],
+            "set": ["time.cfl=0.45"],
+        },
+        # Issue 4 also asks for the 2D flume at 0.005 m over 2 s (the seed case's own cfl, 0.2).
+        {
+            "key": "flume_2d_0_2s",
+            "file": "examples/nakao2011/flume_2d.toml",
+            "headline": False,
+            "spacings": [0.005],
+            "end_time": 2.0,
+            "threads": [2],
+        },
     ],
     "stream_threads": [1, 2],
 }
@@ -280,6 +301,8 @@ def one_run(root, isph, case, spacing, threads, outdir):
            "--set", f"particles.spacing={spacing}",
            "--set", f"case.end_time={case['end_time']}",
            "--threads", str(threads)]
+    for kv in case.get("set", []):
+        cmd += ["--set", kv]
     load0 = os.getloadavg()[0]
     rc, elapsed, rss, user, sysc, method, err = run_measured(cmd, env=run_env())
     load1 = os.getloadavg()[0]
@@ -287,6 +310,7 @@ def one_run(root, isph, case, spacing, threads, outdir):
         "case": case["key"],
         "case_file": case["file"],
         "headline": case["headline"],
+        "overrides": list(case.get("set", [])),
         "spacing_m": spacing,
         "end_time_requested_s": case["end_time"],
         "threads": threads,
@@ -417,6 +441,7 @@ def derive(runs):
         for r in ok:
             if r["case"] == c and r["headline"]:
                 d["headline"].append({
+                    "case": c, "overrides": r.get("overrides", []),
                     "spacing_m": r["spacing_m"], "threads": r["threads"],
                     "simulated_time_s": r["simulated_time_s"],
                     "wall_time_s": r["wall_time_s"],
@@ -532,12 +557,13 @@ def render(res, results_rel):
         L.append(f"Case `{case['case_file']}`, simulated from 0 to {case['end_time_requested_s']} s "
                  "(the issue's reference figures are for 0-1 s, 2 threads).")
         L.append("")
-        L.append("| dp (m) | threads | fluid particles | steps | simulated s | wall s | **wall s per simulated s** |")
-        L.append("|---:|---:|---:|---:|---:|---:|---:|")
+        L.append("| dp (m) | threads | settings | fluid particles | steps | simulated s | wall s | **wall s per simulated s** |")
+        L.append("|---:|---:|---|---:|---:|---:|---:|---:|")
         for h in hl:
             r = next(x for x in runs if x.get("headline") and x["spacing_m"] == h["spacing_m"]
-                     and x["threads"] == h["threads"])
-            L.append(f"| {h['spacing_m']:g} | {h['threads']} | {r['particles_fluid']:,} | {h['steps']} | "
+                     and x["threads"] == h["threads"] and x["case"] == h.get("case", x["case"]))
+            settings = ", ".join(f"`{kv}`" for kv in h.get("overrides", [])) or "case file"
+            L.append(f"| {h['spacing_m']:g} | {h['threads']} | {settings} | {r['particles_fluid']:,} | {h['steps']} | "
                      f"{h['simulated_time_s']:.3g} | {h['wall_time_s']:.3g} | **{h['wall_s_per_simulated_s']:.3g}** |")
         L.append("")
         comp = [h for h in hl if h["threads"] == 2 and any(abs(h["spacing_m"] - s) < 1e-12 for s in REFERENCES)]
@@ -545,8 +571,9 @@ def render(res, results_rel):
             ref = next(v for s, v in REFERENCES.items() if abs(h["spacing_m"] - s) < 1e-12)
             same = abs(h["simulated_time_s"] - 1.0) < 1e-9
             refs = ", ".join(f"{k} about {v:g}" for k, v in ref.items())
+            settings = (" with " + ", ".join(f"`{kv}`" for kv in h["overrides"])) if h.get("overrides") else ""
             if same:
-                L.append(f"At dp = {h['spacing_m']:g} m, 2 threads, 0-1 s: isph {h['wall_s_per_simulated_s']:.1f} "
+                L.append(f"At dp = {h['spacing_m']:g} m, 2 threads, 0-1 s{settings}: isph {h['wall_s_per_simulated_s']:.1f} "
                          f"wall s per simulated s; issue 4's references on a similar machine: {refs}.")
             else:
                 L.append(f"At dp = {h['spacing_m']:g} m, 2 threads, isph needed {h['wall_s_per_simulated_s']:.1f} "
