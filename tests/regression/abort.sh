@@ -8,7 +8,10 @@ set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
 case_file="$src/cases/dambreak_2d.toml"
-common=(--quiet --set case.end_time=0.1 --set output.vtk_interval=0.02)
+# ppe.amg_reuse_steps=1: the checkpoint of the last good step is the step just before the
+# failure, not one after which the AMG hierarchy is rebuilt, so with reuse on the continuation
+# matches a straight run only within the solver tolerance (docs/running.md).
+common=(--quiet --set case.end_time=0.1 --set output.vtk_interval=0.02 --set ppe.amg_reuse_steps=1)
 fail=0
 # The surge reaches 0.8 m/s within a few steps: with that as the speed limit the run aborts.
 "$isph" run "$case_file" --out "$out/aborted" "${common[@]}" --set checks.max_speed=0.8 \

@@ -80,6 +80,7 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.solver.preconditioner = c.preconditioner;
     p.solver.tolerance = c.tolerance;
     p.solver.max_iterations = c.max_iterations;
+    p.amg_reuse_steps = c.amg_reuse_steps;
     p.domain_lo = s.domain_lo;
     p.domain_hi = s.domain_hi;
     return p;
@@ -263,6 +264,7 @@ public:
             collisions_total_ += report.collisions;
             max_speed_ = report.max_speed;
             ppe_iterations_sum_ += report.solver.iterations;
+            ppe_preconditioner_builds_ += report.solver.preconditioner_fresh ? 1 : 0;
             ppe_iterations_max_ = std::max(ppe_iterations_max_, report.solver.iterations);
             ppe_traffic_ += report.solver.matrix_traffic;
             check_state(steps_, t_, report);
@@ -298,7 +300,10 @@ public:
                 std::chrono::duration<double>(now - last_checkpoint_wall_).count() >=
                     config_.checkpoint_wall_interval;
             const bool stopping = stop_signal() != 0;
-            if (by_time || by_wall || stopping)
+            // A checkpoint waits for a step after which the PPE's preconditioner is built
+            // afresh (at most ppe.amg_reuse_steps - 1 steps), so that a restart continues with
+            // the same bits as the run that wrote it.
+            if ((by_time || by_wall || stopping) && scheme_.preconditioner_fresh_next_step())
             {
                 write_forces(); // forces.csv is current at every checkpoint, frames or not
                 write_checkpoint();
@@ -307,7 +312,7 @@ public:
                        next_checkpoint_ <= t_ + 1e-9 * config_.checkpoint_interval)
                     next_checkpoint_ += config_.checkpoint_interval;
             }
-            if (stopping)
+            if (stopping && scheme_.preconditioner_fresh_next_step())
             {
                 write_forces();
                 flush_series();
@@ -401,7 +406,8 @@ private:
         c.put("counters",
               std::vector<std::int64_t>{static_cast<std::int64_t>(frame_), ppe_iterations_sum_,
                                         static_cast<std::int64_t>(ppe_iterations_max_),
-                                        removed_total_, initial_fluid_, leaks_, collisions_total_});
+                                        removed_total_, initial_fluid_, leaks_, collisions_total_,
+                                        ppe_preconditioner_builds_});
         c.put("csv_bytes",
               std::vector<std::int64_t>{series_->bytes_written(), gauges_->bytes_written(),
                                         probes_->bytes_written()});
@@ -460,7 +466,8 @@ private:
                                  io::restart_hash(config_) + " against " + c.header.case_hash +
                                  "); only case.end_time, output.vtk_interval, "
                                  "output.write_markers, output.checkpoint_*, time.dt, time.cfl, "
-                                 "time.max_dt, time.min_dt, ppe.max_iterations and checks.* may "
+                                 "time.max_dt, time.min_dt, ppe.max_iterations, "
+                                 "ppe.amg_reuse_steps and checks.* may "
                                  "change on a restart (docs/running.md)");
         auto& ps = setup_.ps;
         ps.resize(static_cast<Index>(c.header.fluid), static_cast<Index>(c.header.wall));
@@ -502,6 +509,9 @@ private:
         initial_fluid_ = ct[4];
         leaks_ = ct[5];
         collisions_total_ = ct.size() > 6 ? ct[6] : 0; // checkpoints before the collision step
+        // Checkpoints before AMG reuse built the preconditioner at every step.
+        ppe_preconditioner_builds_ =
+            ct.size() > 7 ? ct[7] : static_cast<std::int64_t>(c.header.step);
         t_ = c.header.time;
         steps_ = c.header.step;
         const auto bytes = c.get<std::int64_t>("csv_bytes");
@@ -1075,7 +1085,8 @@ private:
         j["end_time"] = t;
         j["wall_time_s"] = wall;
         j["ppe"] = {{"mean_iterations", steps > 0 ? double(ppe_iterations_sum_) / steps : 0.0},
-                    {"max_iterations", ppe_iterations_max_}};
+                    {"max_iterations", ppe_iterations_max_},
+                    {"preconditioner_builds", ppe_preconditioner_builds_}};
         nlohmann::json gauges = nlohmann::json::object();
         for (size_t g = 0; g < config_.gauges.size(); ++g)
         {
@@ -1196,6 +1207,7 @@ private:
     std::vector<std::vector<double>> force_values_;
     nlohmann::json peaks_ = nlohmann::json::object();
     std::int64_t ppe_iterations_sum_ = 0;
+    std::int64_t ppe_preconditioner_builds_ = 0; ///< PPE solves that built their preconditioner
     int ppe_iterations_max_ = 0;
     linsolve::MatrixTraffic ppe_traffic_; ///< this process's PPE matrix passes (not checkpointed)
     std::int64_t removed_total_ = 0;

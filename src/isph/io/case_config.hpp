@@ -122,6 +122,8 @@ struct CaseConfig
     int max_iterations = 2000;
     std::string solver = "bicgstab";    ///< "bicgstab"
     std::string preconditioner = "amg"; ///< "none" | "jacobi" | "ilu0" | "amg"
+    /// amg: the hierarchy is kept for up to this many PPE solves (1: built every step)
+    int amg_reuse_steps = 4;
     std::string pressure_gradient =
         "corrected";                     ///< "corrected" | "hybrid" | "symmetric" | "difference"
     bool clamp_negative_pressure = true; ///< gauge pressure < 0 set to 0 after each solve

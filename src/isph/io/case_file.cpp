@@ -70,7 +70,8 @@ const KeyList& schema_keys(std::string_view table)
         {"ppe",
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
           "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
-          "gradient_reference_density", "consistent_laplacian", "relaxation_full_support"}},
+          "gradient_reference_density", "consistent_laplacian", "relaxation_full_support",
+          "amg_reuse_steps"}},
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"collision", {"distance"}},
         {"boundary", {"slip_ratio", "wall_layers"}},
@@ -923,6 +924,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.solver = choice(pp, "solver", {"bicgstab", "gmres"}, std::string("bicgstab"));
     c.preconditioner =
         choice(pp, "preconditioner", {"none", "jacobi", "ilu0", "amg"}, std::string("amg"));
+    c.amg_reuse_steps = integer(pp, "amg_reuse_steps", 1, 100, CaseConfig{}.amg_reuse_steps);
     c.pressure_gradient =
         choice(pp, "pressure_gradient", {"corrected", "hybrid", "symmetric", "difference"},
                std::string("corrected"));
@@ -1350,6 +1352,8 @@ std::string resolved_case_toml(const CaseConfig& c)
          defaults.gradient_reference_density);
     flag("consistent_laplacian", c.consistent_laplacian, defaults.consistent_laplacian);
     flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
+    if (c.amg_reuse_steps != defaults.amg_reuse_steps)
+        os << "amg_reuse_steps = " << c.amg_reuse_steps << "\n";
     os << "\n[collision]\n"
        << "distance = " << toml_real(c.collision_distance) << "\n";
     // [shifting] only when it differs from its defaults (off), so that the hash of every case
@@ -1448,6 +1452,8 @@ std::string restart_hash(const CaseConfig& config)
     c.max_dt = 0;
     c.min_dt = 0;
     c.max_iterations = 0;
+    // The AMG hierarchy's reuse changes the pressure only within the solver's tolerance.
+    c.amg_reuse_steps = CaseConfig{}.amg_reuse_steps;
     c.max_speed = 0;
     c.max_density_ratio = 0;
     c.file.clear();

@@ -99,17 +99,15 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
     c.rows = rows;
     c.columns = columns;
     c.offsets.assign(us(rows) + 1, 0);
-    std::vector<RowScratch> scratch;
     std::vector<Index> first_row;
 #pragma omp parallel if (expected_work >= parallel_min_work)
     {
         const auto [thread, threads] = thread_in_team();
 #pragma omp single
-        {
-            scratch.resize(us(threads));
-            first_row = row_shares(rows, threads);
-        }
-        RowScratch& own = scratch[us(thread)];
+        first_row = row_shares(rows, threads);
+        // On this thread's stack, not in a shared array: the vectors' end pointers change at every
+        // push_back and would share cache lines between threads (cell_grid.cpp).
+        RowScratch own;
         own.mark.assign(us(columns), -1);
         own.pos.assign(us(columns), 0);
         for (Index i = first_row[us(thread)]; i < first_row[us(thread) + 1]; ++i)
@@ -131,7 +129,6 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
         std::copy(own.cols.begin(), own.cols.end(), c.cols.begin() + at);
         if (with_values)
             std::copy(own.values.begin(), own.values.end(), c.values.begin() + at);
-        own = RowScratch{};
     }
     return c;
 }
@@ -505,6 +502,61 @@ AmgHierarchy::AmgHierarchy(const CsrMatrix& a, const AmgOptions& options)
     times_.coarse += seconds_since(clock);
 }
 
+bool AmgHierarchy::refresh_finest(const CsrMatrix& a, std::span<const Index> old_row)
+{
+    if (levels_.size() < 2)
+        return false;
+    if (a.rows != a.columns || static_cast<Index>(old_row.size()) != a.rows)
+        throw InputError("amg refresh: matrix is " + std::to_string(a.rows) + " x " +
+                         std::to_string(a.columns) + " with " + std::to_string(old_row.size()) +
+                         " row mappings, must be square with one mapping per row");
+    auto clock = std::chrono::steady_clock::now();
+    Level& l = levels_.front();
+    const CsrMatrix& p_old = l.p;
+    for (const Index r : old_row)
+        if (r >= p_old.rows)
+            throw InputError("amg refresh: row mapping " + std::to_string(r) +
+                             " is beyond the old matrix's " + std::to_string(p_old.rows) + " rows");
+    // Gather the prolongator's rows in the new numbering (row by row, so thread-count
+    // independent), then its transpose.
+    CsrMatrix p;
+    p.rows = a.rows;
+    p.columns = p_old.columns;
+    p.offsets.assign(us(a.rows) + 1, 0);
+    for_each_index(a.rows,
+                   [&](Index i)
+                   {
+                       const Index r = old_row[us(i)];
+                       p.offsets[us(i) + 1] =
+                           r < 0 ? 0 : p_old.offsets[us(r) + 1] - p_old.offsets[us(r)];
+                   });
+    for (Index i = 0; i < a.rows; ++i)
+        p.offsets[us(i) + 1] += p.offsets[us(i)];
+    p.cols.resize(us(p.offsets.back()));
+    p.values.resize(us(p.offsets.back()));
+    for_each_index(a.rows,
+                   [&](Index i)
+                   {
+                       const Index r = old_row[us(i)];
+                       if (r < 0)
+                           return;
+                       const auto from = p_old.offsets[us(r)], to = p_old.offsets[us(r) + 1];
+                       std::copy(p_old.cols.begin() + from, p_old.cols.begin() + to,
+                                 p.cols.begin() + p.offsets[us(i)]);
+                       std::copy(p_old.values.begin() + from, p_old.values.begin() + to,
+                                 p.values.begin() + p.offsets[us(i)]);
+                   });
+    l.p = std::move(p);
+    l.r = transpose(l.p);
+    l.a = &a;
+    l.inv_diag = inverse_diagonal(a);
+    l.res.assign(us(a.rows), 0.0);
+    l.old.assign(us(a.rows), 0.0);
+    fine_nonzeros_ = a.nonzeros();
+    times_.prolongator += seconds_since(clock);
+    return true;
+}
+
 std::vector<Index> AmgHierarchy::level_rows() const
 {
     std::vector<Index> rows;
@@ -619,24 +671,48 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
         // each row's entries backwards: memory is then read in one descending stream, which
         // the hardware prefetcher follows (rows descending with entries ascending ran 5x slower
         // on the 3D PPE).
+        // The four sums are named scalars, not an array indexed by position: an indexed array
+        // stays in memory and chains every entry through a store and a reload (the sweep ran at
+        // 3.7 products' time; docs/benchmarks.md). The source of x_j is chosen by pointer, one
+        // load per entry.
+        auto term = [&](Index i, Index p)
+        {
+            const Index j = cols[p];
+            const bool own = static_cast<std::uint64_t>(j - begin) < size;
+            const Real* source = own ? xs : old;
+            return j == i ? Real(0) : values[p] * source[j];
+        };
         auto row = [&](Index i, bool descending)
         {
-            Real sum[4] = {bs[i], 0, 0, 0};
+            Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
             const Index first = offsets[i], last = offsets[i + 1];
-            auto term = [&](Index p)
-            {
-                const Index j = cols[p];
-                const bool own = static_cast<std::uint64_t>(j - begin) < size;
-                const Real xj = own ? xs[j] : old[j];
-                sum[(p - first) & 3] -= j == i ? Real(0) : values[p] * xj;
-            };
             if (descending)
-                for (Index p = last - 1; p >= first; --p)
-                    term(p);
+            {
+                Index p = last - 1;
+                for (; p - 3 >= first; p -= 4)
+                {
+                    s0 -= term(i, p);
+                    s1 -= term(i, p - 1);
+                    s2 -= term(i, p - 2);
+                    s3 -= term(i, p - 3);
+                }
+                for (; p >= first; --p)
+                    s0 -= term(i, p);
+            }
             else
-                for (Index p = first; p < last; ++p)
-                    term(p);
-            xs[i] = ((sum[0] + sum[1]) + (sum[2] + sum[3])) * inv_diag[i];
+            {
+                Index p = first;
+                for (; p + 4 <= last; p += 4)
+                {
+                    s0 -= term(i, p);
+                    s1 -= term(i, p + 1);
+                    s2 -= term(i, p + 2);
+                    s3 -= term(i, p + 3);
+                }
+                for (; p < last; ++p)
+                    s0 -= term(i, p);
+            }
+            xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
         };
         const Index end = begin + static_cast<Index>(size);
         if (backward)

@@ -63,6 +63,14 @@ public:
     /// z = M^-1 r, one V-cycle from z = 0 (a fixed linear operator; r and z must not overlap).
     void apply(std::span<const Real> r, std::span<Real> z) const;
 
+    /// Reuses the hierarchy for a new matrix of the same problem (the PPE a few time steps on,
+    /// with the unknowns renumbered): the finest level becomes `a` (its smoother and residual
+    /// use the new matrix), row i of the finest prolongator is row old_row[i] of the old one
+    /// (old_row[i] < 0: an empty row, that unknown is left to the smoother), the coarse levels
+    /// are kept. A must outlive the hierarchy, as in the constructor. Returns false and leaves
+    /// the hierarchy unchanged if it has a single level (a direct solve of the old matrix).
+    bool refresh_finest(const CsrMatrix& a, std::span<const Index> old_row);
+
     int levels() const { return static_cast<int>(levels_.size()); }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
     const CsrMatrix& level_operator(int k) const

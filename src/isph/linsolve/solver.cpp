@@ -190,10 +190,19 @@ public:
         {
             const Index begin = k * reduction_block;
             const Index end = std::min(begin + reduction_block, n);
-            Real sum = 0;
-            for (Index i = begin; i < end; ++i)
-                sum += us[i] * vs[i];
-            partials[k] = sum;
+            // Four partial sums in a fixed order (one would chain every addition; csr_matrix.cpp).
+            Real s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+            Index i = begin;
+            for (; i + 4 <= end; i += 4)
+            {
+                s0 += us[i] * vs[i];
+                s1 += us[i + 1] * vs[i + 1];
+                s2 += us[i + 2] * vs[i + 2];
+                s3 += us[i + 3] * vs[i + 3];
+            }
+            for (; i < end; ++i)
+                s0 += us[i] * vs[i];
+            partials[k] = (s0 + s1) + (s2 + s3);
         }
         Real total = 0;
         for (const Real partial : partials_)
@@ -240,6 +249,13 @@ public:
             amg_ = std::make_unique<AmgHierarchy>(a);
     }
 
+    /// M = the caller's AMG hierarchy (kept across solves; it must be built for, or refreshed
+    /// to, the matrix being solved).
+    explicit Preconditioner(const AmgHierarchy& amg)
+        : kind_(PreconditionerKind::amg), n_(amg.level_operator(0).rows), external_amg_(&amg)
+    {
+    }
+
     /// z = M^-1 r (r and z must not overlap).
     void apply(ConstVector r, Vector z) const
     {
@@ -265,13 +281,18 @@ public:
             break;
         }
         case PreconditionerKind::amg:
-            amg_->apply(r, z);
+            (external_amg_ ? external_amg_ : amg_.get())->apply(r, z);
             break;
         }
     }
 
     /// Time and compulsory bytes of the sparse passes of all applies so far (ILU(0), AMG).
-    MatrixTraffic traffic() const { return amg_ ? amg_->traffic() : ilu_traffic_; }
+    MatrixTraffic traffic() const
+    {
+        if (external_amg_)
+            return external_amg_->traffic();
+        return amg_ ? amg_->traffic() : ilu_traffic_;
+    }
 
 private:
     void build_jacobi(const CsrMatrix& a)
@@ -400,11 +421,12 @@ private:
     Index n_;
     std::vector<Real> inv_diag_; ///< Jacobi: 1/a_ii; ILU(0): 1/u_ii
     std::vector<Index> offsets_;
-    std::vector<Index> cols_;           ///< sorted per row
-    std::vector<Index> lower_end_;      ///< first position with col >= row
-    std::vector<Index> upper_begin_;    ///< first position with col > row
-    std::vector<Real> values_;          ///< L below the diagonal, U on and above
-    std::unique_ptr<AmgHierarchy> amg_; ///< amg: the smoothed-aggregation hierarchy of A
+    std::vector<Index> cols_;                    ///< sorted per row
+    std::vector<Index> lower_end_;               ///< first position with col >= row
+    std::vector<Index> upper_begin_;             ///< first position with col > row
+    std::vector<Real> values_;                   ///< L below the diagonal, U on and above
+    std::unique_ptr<AmgHierarchy> amg_;          ///< amg: the smoothed-aggregation hierarchy of A
+    const AmgHierarchy* external_amg_ = nullptr; ///< or the caller's (not owned)
     mutable MatrixTraffic ilu_traffic_;
 };
 
@@ -700,15 +722,24 @@ Outcome run_cg(Krylov& k)
 
 } // namespace
 
-SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
-                   const SolverControl& control)
+namespace
+{
+
+/// The solve, with M built here from A (amg == nullptr) or the caller's AMG hierarchy.
+SolverReport solve_with(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+                        const SolverControl& control, const AmgHierarchy* amg)
 {
     const Method method = parse_method(control.method);
     const PreconditionerKind kind = parse_preconditioner(control.preconditioner);
     check_control(control);
     check_system(a, b, x);
+    if (amg && amg->level_operator(0).rows != a.rows)
+        throw InputError("solve: the AMG hierarchy has " +
+                         std::to_string(amg->level_operator(0).rows) + " rows, the matrix " +
+                         std::to_string(a.rows));
 
     SolverReport report;
+    const MatrixTraffic traffic_before = amg ? amg->traffic() : MatrixTraffic{};
     Reducer reducer(a.rows);
     const Real b_norm = reducer.norm(b);
     if (b_norm == 0)
@@ -736,14 +767,20 @@ SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> 
     else
     {
         const auto start = std::chrono::steady_clock::now();
-        const Preconditioner m(kind, a);
+        const Preconditioner m = amg ? Preconditioner(*amg) : Preconditioner(kind, a);
         report.setup_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         Krylov k{a, b, x, r, m, reducer, target, control.max_iterations, traffic};
         outcome = method == Method::cg      ? run_cg(k)
                   : method == Method::gmres ? run_gmres(k)
                                             : run_bicgstab(k);
-        traffic += m.traffic();
+        MatrixTraffic preconditioner_traffic = m.traffic();
+        if (amg) // a kept hierarchy counts all its applies: only this solve's are added
+        {
+            preconditioner_traffic.seconds -= traffic_before.seconds;
+            preconditioner_traffic.bytes -= traffic_before.bytes;
+        }
+        traffic += preconditioner_traffic;
     }
 
     // True residual at the end (identical bits to the confirmation when converged).
@@ -754,6 +791,20 @@ SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> 
     report.converged = outcome.reason == Reason::converged;
     report.reason = reason_name(outcome.reason);
     return report;
+}
+
+} // namespace
+
+SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+                   const SolverControl& control)
+{
+    return solve_with(a, b, x, control, nullptr);
+}
+
+SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+                   const SolverControl& control, const AmgHierarchy& amg)
+{
+    return solve_with(a, b, x, control, &amg);
 }
 
 } // namespace isph::linsolve

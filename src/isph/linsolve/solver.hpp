@@ -2,6 +2,7 @@
 // methods. A PETSc/hypre backend for MPI runs plugs in behind the same solve().
 #pragma once
 
+#include "isph/linsolve/amg.hpp"
 #include "isph/linsolve/csr_matrix.hpp"
 
 #include <span>
@@ -28,6 +29,7 @@ struct SolverReport
     bool converged = false;
     std::string reason;       ///< "converged", "max_iterations", "breakdown", "non_finite", ...
     double setup_seconds = 0; ///< wall time spent building the preconditioner (part of solve())
+    bool preconditioner_fresh = true; ///< false: a kept AMG hierarchy was reused (refreshed)
     /// Sparse-matrix passes of the solve (Krylov products, residuals, preconditioner sweeps):
     /// their wall time and compulsory bytes (csr_matrix.hpp).
     MatrixTraffic matrix_traffic;
@@ -39,5 +41,11 @@ struct SolverReport
 /// If ||b|| == 0 the solution is x = 0, converged in 0 iterations.
 SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
                    const SolverControl& control);
+
+/// The same with the caller's AMG hierarchy as the preconditioner (control.preconditioner is
+/// not used): built from A, or from an earlier matrix of the same problem and refreshed to A
+/// (AmgHierarchy::refresh_finest). The set-up time is then the caller's.
+SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+                   const SolverControl& control, const AmgHierarchy& amg);
 
 } // namespace isph::linsolve

@@ -9,6 +9,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -466,9 +468,11 @@ template <int Dim> void IsphScheme<Dim>::anchor_free_surface(particles::Particle
              ++a)
         {
             const Index j = fluid_neighbors_.indices[us(a)];
+            // Fluid lists are symmetric (i lists j iff j lists i), so each fluid pair is joined
+            // once, from its smaller index; the groups are the same and it halves the finds.
             if (known(j))
                 anchored[us(i)] = 1;
-            else
+            else if (j >= nf || j > i)
                 parent[us(find(i))] = find(j);
         }
     }
@@ -678,17 +682,98 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe(particles::ParticleSet<Dim>& p
     PhaseTimer timer(seconds_[ppe_solve]);
     const Index n = ps.size();
     // Warm start from the current pressures.
-    x_.assign(us(matrix_.rows), 0.0);
-    for (Index i = 0; i < n; ++i)
-        if (unknown_[us(i)] >= 0)
-            x_[us(unknown_[us(i)])] = ps.pressure[us(i)];
+    auto warm_start = [&]
+    {
+        x_.assign(us(matrix_.rows), 0.0);
+        for (Index i = 0; i < n; ++i)
+            if (unknown_[us(i)] >= 0)
+                x_[us(unknown_[us(i)])] = ps.pressure[us(i)];
+    };
+    warm_start();
     dump_ppe();
-    const auto report = linsolve::solve(matrix_, rhs_, x_, parameters_.solver);
+    linsolve::SolverReport report;
+    if (parameters_.amg_reuse_steps > 1 && parameters_.solver.preconditioner == "amg")
+        report = solve_ppe_reusing_amg(ps, warm_start);
+    else
+        report = linsolve::solve(matrix_, rhs_, x_, parameters_.solver);
     for (Index i = 0; i < n; ++i)
         ps.pressure[us(i)] = unknown_[us(i)] >= 0 ? x_[us(unknown_[us(i)])] : 0.0;
     if (parameters_.clamp_negative_pressure)
         for (Index i = 0; i < n; ++i)
             ps.pressure[us(i)] = std::max<Real>(ps.pressure[us(i)], 0.0);
+    return report;
+}
+
+template <int Dim>
+template <class WarmStart>
+linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
+                                                              WarmStart&& warm_start)
+{
+    // The AMG set-up costs about three BiCGSTAB iterations and the PPE changes little from one
+    // step to the next: the hierarchy is kept for up to amg_reuse_steps solves, its finest level
+    // re-pointed to the new matrix and its prolongator's rows carried to the new unknowns by
+    // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the
+    // run's state, so results are thread-count independent; checkpoints are written only where
+    // the next solve builds afresh (preconditioner_fresh_next_step), so a restart is exact.
+    const Index n = ps.size(), m = matrix_.rows;
+    const auto start = std::chrono::steady_clock::now();
+    bool fresh = !amg_ || amg_rebuild_next_;
+    if (!fresh)
+    {
+        amg_old_row_.assign(us(m), -1);
+        Index unmapped = m;
+        for (Index i = 0; i < n; ++i)
+        {
+            const Index row = unknown_[us(i)];
+            const auto id = ps.id[us(i)];
+            if (row < 0 || id < 0 || id >= static_cast<std::int64_t>(unknown_of_id_.size()))
+                continue;
+            amg_old_row_[us(row)] = unknown_of_id_[static_cast<std::size_t>(id)];
+            unmapped -= amg_old_row_[us(row)] >= 0 ? 1 : 0;
+        }
+        // More than a tenth of new unknowns (a wave of wetting, bodies removed): rebuild.
+        fresh = 10 * unmapped > m || !amg_->refresh_finest(matrix_, amg_old_row_);
+    }
+    auto build = [&]
+    {
+        amg_.reset(); // free the old hierarchy before the new one is built
+        amg_ = std::make_unique<linsolve::AmgHierarchy>(matrix_);
+        ++amg_builds_;
+        amg_age_ = 0;
+    };
+    if (fresh)
+        build();
+    double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    auto report = linsolve::solve(matrix_, rhs_, x_, parameters_.solver, *amg_);
+    if (!report.converged && !fresh)
+    {
+        // A kept hierarchy that no longer converges: build it afresh and solve again from the
+        // warm start; the report counts both attempts' iterations and passes.
+        const auto retry = std::chrono::steady_clock::now();
+        build();
+        fresh = true;
+        setup += std::chrono::duration<double>(std::chrono::steady_clock::now() - retry).count();
+        warm_start();
+        auto second = linsolve::solve(matrix_, rhs_, x_, parameters_.solver, *amg_);
+        second.iterations += report.iterations;
+        second.matrix_traffic += report.matrix_traffic;
+        report = second;
+    }
+    report.setup_seconds = setup;
+    report.preconditioner_fresh = fresh;
+    if (fresh)
+        amg_fresh_iterations_ = report.iterations;
+    ++amg_age_;
+    amg_rebuild_next_ = amg_age_ >= parameters_.amg_reuse_steps ||
+                        report.iterations > amg_fresh_iterations_ + parameters_.amg_reuse_slack;
+    // Rows of the next step: each particle id's unknown now.
+    std::int64_t max_id = -1;
+    for (Index i = 0; i < n; ++i)
+        max_id = std::max(max_id, ps.id[us(i)]);
+    unknown_of_id_.assign(static_cast<std::size_t>(max_id + 1), -1);
+    for (Index i = 0; i < n; ++i)
+        if (ps.id[us(i)] >= 0)
+            unknown_of_id_[static_cast<std::size_t>(ps.id[us(i)])] = unknown_[us(i)];
     return report;
 }
 

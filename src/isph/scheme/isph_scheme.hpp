@@ -3,10 +3,13 @@
 #pragma once
 
 #include "isph/bodies/wall_body.hpp"
+#include "isph/linsolve/amg.hpp"
 #include "isph/linsolve/solver.hpp"
+
 #include "isph/neighbors/cell_grid.hpp"
 #include "isph/particles/particle_set.hpp"
 #include "isph/sph/kernels.hpp"
+#include <memory>
 
 #include <array>
 #include <string>
@@ -84,6 +87,11 @@ template <int Dim> struct SchemeParameters
     Real shifting_coefficient = 2.0; ///< A (dimensionless)
     Real shifting_max = 0.1;         ///< cap on |delta r| per step, in dp
     linsolve::SolverControl solver;
+    /// AMG hierarchy kept for up to this many PPE solves (1: built every step); a kept one is
+    /// refreshed to the new matrix (AmgHierarchy::refresh_finest) and rebuilt early when its
+    /// solve took more than amg_reuse_slack iterations above the fresh one's (docs/linsolve.md).
+    int amg_reuse_steps = 4;
+    int amg_reuse_slack = 1;
     Vec<Dim> domain_lo = Vec<Dim>::Zero(); ///< m, particles outside are removed and counted
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
 };
@@ -174,6 +182,12 @@ public:
     const std::vector<bodies::BodyLoad<Dim>>& loads() const { return loads_; }
     /// The pressure solution vector of the last step (warm start of the next).
     const std::vector<Real>& ppe_solution() const { return x_; }
+    /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
+    /// this step depends on nothing the scheme keeps between steps: a checkpoint written now
+    /// restarts to the same bits). Always true without AMG reuse.
+    bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
+    /// AMG hierarchies built so far by this scheme object (0 without AMG reuse).
+    long preconditioner_builds() const { return amg_builds_; }
 
 private:
     /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
@@ -194,6 +208,11 @@ private:
     /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
     /// by the wall rows' Neumann condition.
     void add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt);
+    /// solve_ppe with the AMG hierarchy kept across steps (parameters_.amg_reuse_steps > 1);
+    /// warm_start() refills x_ with the warm start (for a retry).
+    template <class WarmStart>
+    linsolve::SolverReport solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
+                                                 WarmStart&& warm_start);
     /// Call f(i, j, r_ij, grad_w_ij) for every fluid particle i and wall neighbour j, serially
     /// in memory order (fixed summation order for the body loads).
     template <class F> void for_each_fluid_wall_pair(const particles::ParticleSet<Dim>& ps, F&& f)
@@ -239,6 +258,16 @@ private:
     linsolve::CsrMatrix matrix_;
     std::vector<Real> rhs_, x_;
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
+    // AMG reuse across steps (parameters_.amg_reuse_steps > 1).
+    std::unique_ptr<linsolve::AmgHierarchy> amg_;
+    bool amg_rebuild_next_ = true;
+    int amg_age_ = 0;              ///< solves since the hierarchy was built
+    int amg_fresh_iterations_ = 0; ///< iterations of the solve that built it
+    long amg_builds_ = 0;
+    /// PPE unknown of each particle id at the last solve (-1: none): maps the kept hierarchy's
+    /// rows to the next step's unknowns.
+    std::vector<Index> unknown_of_id_;
+    std::vector<Index> amg_old_row_; ///< scratch: new unknown -> old unknown
     std::vector<bodies::BodyLoad<Dim>> loads_;
     std::array<double, phase_names.size()> seconds_{};
 };

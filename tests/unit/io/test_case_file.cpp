@@ -519,6 +519,7 @@ side = "inside"
     EXPECT_EQ(c.max_dt, 1e-3);
     EXPECT_EQ(c.kernel, "wendland_c2");
     EXPECT_EQ(c.preconditioner, "amg");
+    EXPECT_EQ(c.amg_reuse_steps, 4);
     EXPECT_EQ(c.wall_layers, 3);
     EXPECT_TRUE(c.gauges.empty());
     EXPECT_TRUE(c.probes.empty());
@@ -652,6 +653,13 @@ TEST(CaseFileError, OutOfRange)
         const InputError e = error_of(text);
         expect_located(e, line_of(text, "wall_layers"), "boundary.wall_layers");
         EXPECT_TRUE(has(e, "[1, 8]")) << e.what();
+    }
+    {
+        const std::string text = replace(dambreak, "max_iterations = 2000",
+                                         "max_iterations = 2000\namg_reuse_steps = 0");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "amg_reuse_steps = 0"), "ppe.amg_reuse_steps");
+        EXPECT_TRUE(has(e, "[1, 100]")) << e.what();
     }
     {
         const std::string text = replace(dambreak, "end_time = 1.0", "end_time = 0.0");
@@ -1058,6 +1066,12 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
                      parse_case_string(dambreak, "case.toml", {"boundary.slip_ratio=0.7"})));
     EXPECT_NE(h, isph::io::case_hash(
                      parse_case_string(dambreak, "case.toml", {"wall.block.slip_ratio=0.8"})));
+    // ppe.amg_reuse_steps is part of the case (written when not the default) but may change on
+    // a restart: it changes the pressure only within the solver tolerance.
+    const CaseConfig reuse = parse_case_string(dambreak, "case.toml", {"ppe.amg_reuse_steps=1"});
+    EXPECT_EQ(reuse.amg_reuse_steps, 1);
+    EXPECT_NE(h, isph::io::case_hash(reuse));
+    EXPECT_EQ(isph::io::restart_hash(a), isph::io::restart_hash(reuse));
 }
 
 } // namespace
