@@ -1236,13 +1236,23 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     report.ppe_unknowns = matrix_.rows;
     report.unanchored_particles = unanchored_count_;
     if (!report.solver.converged)
-        throw RunAborted("ppe_not_converged",
-                         fmt::format("the pressure Poisson equation did not converge at t = {:.6g} "
-                                     "s ({}: relative residual {:.3e} after {} iterations, "
-                                     "tolerance {:.1e}); likely cause: dt too large for the "
-                                     "particle spacing, or a disordered particle distribution",
-                                     t, report.solver.reason, report.solver.final_residual,
-                                     report.solver.iterations, parameters_.solver.tolerance));
+    {
+        // A residual stalled within a decade of the tolerance is round-off, not divergence: at
+        // fine spacings the fluid rows' terms (~p / dp^2) dwarf the right-hand side of a flow
+        // near rest (docs/benchmarks.md, 2D dam break at dp = 0.0025 m).
+        const bool near = report.solver.final_residual < 10 * parameters_.solver.tolerance;
+        throw RunAborted(
+            "ppe_not_converged",
+            fmt::format("the pressure Poisson equation did not converge at t = {:.6g} s ({}: "
+                        "relative residual {:.3e} after {} iterations, tolerance {:.1e}); {}",
+                        t, report.solver.reason, report.solver.final_residual,
+                        report.solver.iterations, parameters_.solver.tolerance,
+                        near ? "the residual stalled just above the tolerance: likely the "
+                               "round-off floor of this resolution; raise ppe.tolerance (e.g. "
+                               "to 1e-7)"
+                             : "likely cause: dt too large for the particle spacing, or a "
+                               "disordered particle distribution"));
+    }
     correct_velocity(ps, dt);
     collide_particles(ps, dt);
     report.collisions = collision_count_;
