@@ -29,7 +29,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
     // Each row is summed by one thread in a fixed order: the result is thread-count independent.
     // Four partial sums (entries 4k, 4k+1, 4k+2, 4k+3) instead of one: a single running sum makes
     // every entry wait for the previous addition (4 cycles), and the compiler may not reorder it
-    // without -ffast-math; measured on the 2D PPE, a product 2.6x faster (docs/benchmarks.md).
+    // without -ffast-math; measured on the 2D PPE, a product 2.1x faster (docs/benchmarks.md).
 #pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work)
     for (Index r = 0; r < rows; ++r)
     {

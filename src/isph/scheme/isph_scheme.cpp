@@ -738,7 +738,6 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
     {
         amg_.reset(); // free the old hierarchy before the new one is built
         amg_ = std::make_unique<linsolve::AmgHierarchy>(matrix_);
-        ++amg_builds_;
         amg_age_ = 0;
     };
     if (fresh)

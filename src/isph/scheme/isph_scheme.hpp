@@ -5,13 +5,12 @@
 #include "isph/bodies/wall_body.hpp"
 #include "isph/linsolve/amg.hpp"
 #include "isph/linsolve/solver.hpp"
-
 #include "isph/neighbors/cell_grid.hpp"
 #include "isph/particles/particle_set.hpp"
 #include "isph/sph/kernels.hpp"
-#include <memory>
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -186,8 +185,6 @@ public:
     /// this step depends on nothing the scheme keeps between steps: a checkpoint written now
     /// restarts to the same bits). Always true without AMG reuse.
     bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
-    /// AMG hierarchies built so far by this scheme object (0 without AMG reuse).
-    long preconditioner_builds() const { return amg_builds_; }
 
 private:
     /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
@@ -263,7 +260,6 @@ private:
     bool amg_rebuild_next_ = true;
     int amg_age_ = 0;              ///< solves since the hierarchy was built
     int amg_fresh_iterations_ = 0; ///< iterations of the solve that built it
-    long amg_builds_ = 0;
     /// PPE unknown of each particle id at the last solve (-1: none): maps the kept hierarchy's
     /// rows to the next step's unknowns.
     std::vector<Index> unknown_of_id_;

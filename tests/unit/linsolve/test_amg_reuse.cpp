@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace
@@ -133,17 +135,25 @@ TEST(AmgReuse, RefreshedHierarchySolvesAChangedRenumberedMatrix)
     ASSERT_TRUE(fresh.converged) << fresh.reason;
     // The stopping test is on the true residual, whatever the preconditioner.
     EXPECT_LE(relative_residual(next.a, next.b, x_kept), tolerance);
-    // Two solutions within the tolerance of the same system agree to ~cond(A) tolerance; the
-    // scaled Laplacian's condition number at m = 64 is below 1e4, so 1e-5 of max|u| is ample.
-    Real max_u = 0, max_diff = 0;
+    // Both solutions are within the tolerance of the same system: A (x - x*) = r with
+    // ||r||_inf <= ||r||_2 <= tolerance ||b||_2. A is an M-matrix (Dirichlet rows the identity),
+    // so ||A^-1||_inf = max(A^-1 1) = max w for A w = 1: w = 1 on the boundary plus the
+    // solution of -div(k grad v) = 1, v = 0 there, v <= 1 / (8 k_min) (comparison function
+    // x (1 - x) / (2 k_min)); k_min = 0.8 gives ||A^-1||_inf <= 1.16. Each solution is within
+    // 1.16 tolerance ||b||_2 of x*, so they are within twice that of each other.
+    Real max_diff = 0;
     for (std::size_t i = 0; i < x_kept.size(); ++i)
-    {
-        max_u = std::max(max_u, std::abs(x_fresh[i]));
         max_diff = std::max(max_diff, std::abs(x_kept[i] - x_fresh[i]));
-    }
-    EXPECT_LE(max_diff, 1e-5 * max_u);
-    // Same problem a step on: the kept hierarchy costs at most two more iterations (measured 0-1
-    // on the dam break's PPE, docs/linsolve.md).
+    Real b_norm = 0;
+    for (const Real v : next.b)
+        b_norm += v * v;
+    EXPECT_LE(max_diff, 2 * 1.16 * tolerance * std::sqrt(b_norm));
+    // The kept hierarchy is a worse preconditioner for the changed matrix, not a useless one:
+    // its aggregates still cover the same nodes. A bound of two iterations above the fresh
+    // hierarchy's, the dam break's PPE measuring +0.1 to +1.5 per step on average
+    // (docs/linsolve.md); here the kept one took 8 and the fresh one 9 (printed below).
+    std::printf("amg reuse: %d iterations with the kept hierarchy, %d with a fresh one\n",
+                kept.iterations, fresh.iterations);
     EXPECT_LE(kept.iterations, fresh.iterations + 2)
         << "kept " << kept.iterations << ", fresh " << fresh.iterations;
 }
