@@ -75,6 +75,12 @@ void keep_freed_memory_in_process()
 #if defined(__GLIBC__)
     mallopt(M_MMAP_MAX, 0);        // large blocks from the heap, not fresh mappings
     mallopt(M_TRIM_THRESHOLD, -1); // never trim: freed heap memory is kept for the next step
+    // One arena for all threads: memory freed by one thread's scratch (neighbour and AMG row
+    // buffers) is then reused by the others instead of staying in a per-thread arena. 3D dam
+    // break at 254 000 particles, 5 steps, 2 threads: peak RSS 521 -> 409 MB (docs/benchmarks.md).
+    // The time loop allocates only a few large blocks per step, so the shared lock costs nothing
+    // measurable.
+    mallopt(M_ARENA_MAX, 1);
 #endif
 }
 

@@ -1221,15 +1221,15 @@ private:
 
 /// The memory model (docs/benchmarks.md, "Memory"): a fixed part plus bytes per fluid and per
 /// wall particle, each a per-particle part (the SoA fields and their last-good copy) and a part
-/// per neighbour in a full lattice support (the neighbour list, cached kernel terms, the PPE row
-/// and its AMG hierarchy; a wall particle carries only its marker's interpolation terms).
-/// Coefficients refitted (wall part fixed at 150 B + 12 B per neighbour) to the peak resident
-/// memory of the 20 runs of bench/results/2026-12-14-402d095.json (2D and 3D, 1 and 2 threads,
-/// 7 000 to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit columns): every run within
-/// 7 % of the model (docs/benchmarks.md).
+/// per neighbour in a full lattice support (the neighbour list, the PPE row and its AMG
+/// hierarchy; a wall particle carries its marker's list, its PPE row and interpolation weights).
+/// Coefficients fitted to the peak resident memory of 17 runs on 2026-12-17 (session 7, after
+/// that session's memory changes: 2D dam break and flume, 3D dam break, 1 and 2 threads, 8 800
+/// to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit columns): every run within
+/// 5.2 % of the model (docs/benchmarks.md).
 struct MemoryModel
 {
-    double fixed = 6.5e6;
+    double fixed = 7.5e6;
     double fluid = 0, wall = 0;
 };
 MemoryModel memory_model(const io::CaseConfig& config)
@@ -1238,8 +1238,8 @@ MemoryModel memory_model(const io::CaseConfig& config)
     const double neighbours =
         config.dimensions == 2 ? 3.14159 * support * support : 4.18879 * std::pow(support, 3);
     MemoryModel m;
-    m.fluid = 370 + 36 * neighbours;
-    m.wall = 150 + 12 * neighbours;
+    m.fluid = 760 + 17.5 * neighbours;
+    m.wall = 14.5 * neighbours;
     return m;
 }
 

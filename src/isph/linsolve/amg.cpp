@@ -5,6 +5,7 @@
 // smoother. Why hand-written: see amg.hpp.
 #include "isph/linsolve/amg.hpp"
 
+#include "isph/core/block_buffer.hpp"
 #include "isph/core/error.hpp"
 
 #include <algorithm>
@@ -80,8 +81,10 @@ std::vector<Index> row_shares(Index rows, int threads)
 struct RowScratch
 {
     std::vector<Index> mark, pos;
-    std::vector<Index> cols;
-    std::vector<Real> values;
+    // Blocks rather than growing vectors: the vectors' doubling held up to 3x the rows at the
+    // set-up's memory peak (massif, 3D dam break).
+    BlockBuffer<ColumnIndex> cols;
+    BlockBuffer<Real> values;
 };
 
 /// A CSR matrix built row by row in one pass: row(i, scratch) appends row i's entries to
@@ -126,9 +129,9 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
                 c.values.resize(us(c.offsets.back()));
         }
         const Index at = c.offsets[us(first_row[us(thread)])];
-        std::copy(own.cols.begin(), own.cols.end(), c.cols.begin() + at);
+        own.cols.copy_to(c.cols.data() + at);
         if (with_values)
-            std::copy(own.values.begin(), own.values.end(), c.values.begin() + at);
+            own.values.copy_to(c.values.data() + at);
     }
     return c;
 }
@@ -261,11 +264,53 @@ CsrMatrix transpose(const CsrMatrix& a)
 }
 
 /// Symmetrised strength graph (no values, no diagonal): j ~ i if |a_ij| >= theta max_k|a_ik|
-/// or the same holds in row j for i.
-CsrMatrix strength_graph(const CsrMatrix& a, Real theta)
+/// or the same holds in row j for i. Kept as the directed graph S and its transpose rather than
+/// their union: the union was one more copy of the graph at the set-up's memory peak (3D dam
+/// break, massif), and visiting S's row, then S^T's, gives the union's neighbours in the same
+/// order of first appearance (a repeat is a neighbour already seen, which the aggregation
+/// treats alike), so the aggregates are unchanged.
+struct StrengthGraph
+{
+    CsrMatrix s, st;
+
+    /// A row without strong connections of its own (a Dirichlet row: diagonal only) is
+    /// isolated: left to the smoother, which solves it exactly. Aggregated with its neighbours it
+    /// would tie the coarse correction to a value the row already fixes.
+    bool isolated(Index i) const { return s.offsets[us(i)] == s.offsets[us(i) + 1]; }
+
+    /// f(j) for each non-isolated neighbour j of a non-isolated row i, in the union's order
+    /// (repeats possible); stops early when f returns false.
+    template <class F> void for_each_neighbour(Index i, F&& f) const
+    {
+        if (isolated(i))
+            return;
+        for (const CsrMatrix* m : {&s, &st})
+            for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
+            {
+                const Index j = m->cols[us(p)];
+                if (!isolated(j) && !f(j))
+                    return;
+            }
+    }
+
+    bool has_neighbour(Index i) const
+    {
+        bool any = false;
+        for_each_neighbour(i,
+                           [&](Index)
+                           {
+                               any = true;
+                               return false;
+                           });
+        return any;
+    }
+};
+
+StrengthGraph strength_graph(const CsrMatrix& a, Real theta)
 {
     // Directed strong connections (a pattern: no values).
-    const CsrMatrix s = build_rows(
+    StrengthGraph g;
+    g.s = build_rows(
         a.rows, a.rows, a.nonzeros(),
         [&](Index i, RowScratch& out)
         {
@@ -283,44 +328,22 @@ CsrMatrix strength_graph(const CsrMatrix& a, Real theta)
             }
         },
         false);
-    const CsrMatrix st = transpose(s);
-    // Union of the rows of S and S^T (S^T rows are sorted; S rows are in A's order), without
-    // the rows that have no strong connection of their own (Dirichlet rows: diagonal only).
-    // Those stay isolated (left to the smoother, which solves them exactly): aggregated with
-    // their neighbours they would tie the coarse correction to a value the row already fixes.
-    auto isolated = [&](Index i) { return s.offsets[us(i)] == s.offsets[us(i) + 1]; };
-    return build_rows(
-        a.rows, a.rows, s.nonzeros(),
-        [&](Index i, RowScratch& out)
-        {
-            if (isolated(i))
-                return;
-            for (const CsrMatrix* m : {&s, &st})
-                for (Index p = m->offsets[us(i)]; p < m->offsets[us(i) + 1]; ++p)
-                {
-                    const Index j = m->cols[us(p)];
-                    if (!isolated(j) && out.mark[us(j)] != i)
-                    {
-                        out.mark[us(j)] = i;
-                        out.cols.push_back(j);
-                    }
-                }
-        },
-        false);
+    g.st = transpose(g.s);
+    return g;
 }
 
 /// Greedy aggregation (Vanek et al. 1996, passes 1 and 2) on the strength graph, in row order.
 /// Returns the aggregate of each row, -1 for an isolated row (no strong neighbour: left to the
 /// smoother, its row of P is empty), and the number of aggregates.
-Index aggregate(const CsrMatrix& g, std::vector<Index>& agg)
+Index aggregate(const StrengthGraph& g, std::vector<Index>& agg)
 {
-    const Index n = g.rows;
+    const Index n = g.s.rows;
     constexpr Index free = -1, isolated = -2;
     agg.assign(us(n), free);
     Index count = 0;
     for (Index i = 0; i < n; ++i)
     {
-        if (g.offsets[us(i)] == g.offsets[us(i) + 1])
+        if (!g.has_neighbour(i))
         {
             agg[us(i)] = isolated;
             continue;
@@ -328,13 +351,21 @@ Index aggregate(const CsrMatrix& g, std::vector<Index>& agg)
         if (agg[us(i)] != free)
             continue;
         bool all_free = true;
-        for (Index p = g.offsets[us(i)]; p < g.offsets[us(i) + 1] && all_free; ++p)
-            all_free = agg[us(g.cols[us(p)])] == free;
+        g.for_each_neighbour(i,
+                             [&](Index j)
+                             {
+                                 all_free = agg[us(j)] == free;
+                                 return all_free;
+                             });
         if (!all_free)
             continue;
         agg[us(i)] = count;
-        for (Index p = g.offsets[us(i)]; p < g.offsets[us(i) + 1]; ++p)
-            agg[us(g.cols[us(p)])] = count;
+        g.for_each_neighbour(i,
+                             [&](Index j)
+                             {
+                                 agg[us(j)] = count;
+                                 return true;
+                             });
         ++count;
     }
     // Pass 2: a free row joins the aggregate of its first neighbour aggregated in pass 1 (every
@@ -344,12 +375,14 @@ Index aggregate(const CsrMatrix& g, std::vector<Index>& agg)
     {
         if (agg[us(i)] != free)
             continue;
-        for (Index p = g.offsets[us(i)]; p < g.offsets[us(i) + 1]; ++p)
-            if (first[us(g.cols[us(p)])] >= 0)
-            {
-                agg[us(i)] = first[us(g.cols[us(p)])];
-                break;
-            }
+        g.for_each_neighbour(i,
+                             [&](Index j)
+                             {
+                                 if (first[us(j)] < 0)
+                                     return true;
+                                 agg[us(i)] = first[us(j)];
+                                 return false;
+                             });
         if (agg[us(i)] == free)
             agg[us(i)] = count++;
     }
@@ -386,7 +419,7 @@ CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_
                               {
                                   s.mark[us(c)] = i;
                                   s.pos[us(c)] = static_cast<Index>(s.cols.size());
-                                  s.cols.push_back(c);
+                                  s.cols.push_back(static_cast<ColumnIndex>(c));
                                   s.values.push_back(v);
                               }
                               else
@@ -423,8 +456,8 @@ CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_
                                       kept += s.values[e];
                                       ++to;
                                   }
-                              s.cols.resize(to);
-                              s.values.resize(to);
+                              s.cols.truncate(to);
+                              s.values.truncate(to);
                               if (kept != 0)
                                   for (std::size_t e = start; e < to; ++e)
                                       s.values[e] *= sum / kept;

@@ -1,5 +1,7 @@
 #include "isph/neighbors/cell_grid.hpp"
 
+#include "isph/core/block_buffer.hpp"
+
 #include <omp.h>
 
 namespace isph::neighbors
@@ -129,11 +131,11 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
         const int t = omp_get_thread_num();
         const int nt = omp_get_num_threads();
         const Index begin = n * t / nt, end = n * (t + 1) / nt;
-        // The buffer's vector object lives on this thread's stack: kept side by side in a shared
-        // array, the threads' end pointers, written at every push_back, shared a cache line and
-        // the list took 1.8x the CPU time on two threads (perf, docs/benchmarks.md).
-        std::vector<std::int32_t> local;
-        local.reserve(static_cast<std::size_t>((end - begin) * (Dim == 2 ? 24 : 64)));
+        // The buffer lives on this thread's stack: kept side by side in a shared array, the
+        // threads' end pointers, written at every push_back, shared a cache line and the list
+        // took 1.8x the CPU time on two threads (perf, docs/benchmarks.md). Blocks, not a
+        // growing vector: the vector's doubling held up to 3x the list at the memory peak.
+        BlockBuffer<std::int32_t> local;
         for (Index q = begin; q < end; ++q)
         {
             const Index self = skip_self_offset >= 0 ? q + skip_self_offset : -1;
@@ -161,9 +163,7 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
             run += list.offsets[static_cast<std::size_t>(q) + 1];
             list.offsets[static_cast<std::size_t>(q) + 1] = run;
         }
-        std::copy(local.begin(), local.end(),
-                  list.indices.begin() +
-                      static_cast<std::ptrdiff_t>(chunk_base[static_cast<std::size_t>(t)]));
+        local.copy_to(list.indices.data() + chunk_base[static_cast<std::size_t>(t)]);
     }
     return list;
 }

@@ -179,10 +179,29 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     const auto order = grid_.sort_order(fluid_pos);
     ps.permute_fluid(order);
     grid_.bin(std::span<const Vec<Dim>>(ps.position.data(), us(ps.size())));
+    // The old lists are stale once the fluid block is re-sorted; freed before the new ones are
+    // built, so that those and the build's buffers take the old lists' memory rather than add
+    // to the run's memory peak (docs/benchmarks.md, "Memory").
+    fluid_neighbors_ = {};
+    marker_neighbors_ = {};
     fluid_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0);
     marker_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.marker.data(), us(ps.n_wall)), kernel_.support(), -1);
+    // Where each marker's fluid-neighbour weights start (marker_weights_).
+    const Index nf = ps.n_fluid;
+    marker_weight_offsets_.assign(us(ps.n_wall) + 1, 0);
+#pragma omp parallel for schedule(static)
+    for (Index k = 0; k < ps.n_wall; ++k)
+    {
+        Index count = 0;
+        for (Index a = marker_neighbors_.offsets[us(k)]; a < marker_neighbors_.offsets[us(k) + 1];
+             ++a)
+            count += marker_neighbors_.indices[us(a)] < nf ? 1 : 0;
+        marker_weight_offsets_[us(k) + 1] = count;
+    }
+    for (Index k = 0; k < ps.n_wall; ++k)
+        marker_weight_offsets_[us(k) + 1] += marker_weight_offsets_[us(k)];
 }
 
 template <int Dim> void IsphScheme<Dim>::compute_density(particles::ParticleSet<Dim>& ps)
@@ -263,7 +282,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
     PhaseTimer timer(seconds_[marker_interpolation]);
     const auto& u = use_predicted ? ps.velocity_star : ps.velocity;
     const Index nf = ps.n_fluid;
-    marker_weights_.assign(marker_neighbors_.indices.size(), 0.0);
+    marker_weights_.assign(us(marker_weight_offsets_.back()), 0.0);
     wall_known_.assign(us(ps.n_wall), 0);
     const bool linear = parameters_.linear_marker_interpolation;
     const Real h = parameters_.h;
@@ -344,7 +363,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                     for (std::size_t j = 0; j < n_fluid_nb; ++j)
                     {
                         const Index jj = marker_neighbors_.indices[us(slot[j])];
-                        marker_weights_[us(slot[j])] = s[j];
+                        marker_weights_[us(marker_weight_offsets_[us(k)]) + j] = s[j];
                         p += s[j] * ps.pressure[us(jj)];
                     }
                     ps.marker_pressure[us(k)] = p; // the air point carries p = 0
@@ -651,15 +670,20 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
             const Index k = i - nf;
             const auto& body = bodies_[us(ps.wall_group[us(k)])];
             const Vec<Dim>& x_v = ps.marker[us(k)];
-            // s_j: the marker's pressure interpolation weights (interpolate_markers).
+            // s_j: the marker's pressure interpolation weights (interpolate_markers), one per
+            // fluid neighbour in list order.
+            Index w = marker_weight_offsets_[us(k)];
             for (Index a = marker_neighbors_.offsets[us(k)];
                  a < marker_neighbors_.offsets[us(k) + 1]; ++a)
             {
                 const Index j = marker_neighbors_.indices[us(a)];
-                if (j >= nf || unknown_[us(j)] < 0)
+                if (j >= nf)
+                    continue;
+                const Real s_j = marker_weights_[us(w++)];
+                if (unknown_[us(j)] < 0)
                     continue;
                 matrix_.cols[us(pos)] = unknown_[us(j)];
-                matrix_.values[us(pos)] = -marker_weights_[us(a)];
+                matrix_.values[us(pos)] = -s_j;
                 ++pos;
             }
             matrix_.values[us(diag_pos)] = 1.0;
@@ -674,6 +698,9 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                     ps.position[us(i)], x_v, rho_0, parameters_.gravity, body.acceleration);
         }
     }
+    // The marker weights live on in the wall rows; released so that they do not add to the
+    // memory peak of the solve (docs/benchmarks.md, "Memory").
+    marker_weights_ = std::vector<Real>();
 }
 
 template <int Dim>

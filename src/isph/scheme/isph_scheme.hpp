@@ -240,9 +240,12 @@ private:
     neighbors::CellGrid<Dim> grid_;
     neighbors::NeighborList fluid_neighbors_;  ///< fluid i -> fluid and wall neighbours
     neighbors::NeighborList marker_neighbors_; ///< marker k -> binned neighbours (fluid used)
-    /// Pressure interpolation weight s_j of each marker neighbour (0 for walls), aligned with
-    /// marker_neighbors_.indices; the wall rows of the PPE use them.
+    /// Pressure interpolation weight s_j of each marker's fluid neighbours, in list order: marker
+    /// k's are [marker_weight_offsets_[k], marker_weight_offsets_[k + 1]). The wall rows of the
+    /// PPE use them. Only the fluid neighbours, not the whole list: in 3D the walls are half of
+    /// a marker's list, and these weights were 10 % of the memory peak (docs/benchmarks.md).
     std::vector<Real> marker_weights_;
+    std::vector<Index> marker_weight_offsets_;
     /// Per wall particle: 1 if its pressure is the Dirichlet p = 0 (dry or free-surface marker).
     std::vector<std::uint8_t> wall_known_;
     Real lattice_moment_det_ = 1; ///< moment determinant of a full lattice support
