@@ -1226,10 +1226,10 @@ private:
 /// Coefficients fitted to the peak resident memory of 17 runs on 2026-12-17 (session 7, after
 /// that session's memory changes: 2D dam break and flume, 3D dam break, 1 and 2 threads, 8 800
 /// to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit columns): every run within
-/// 5.2 % of the model (docs/benchmarks.md).
+/// 6.1 % of the model (docs/benchmarks.md). A wall particle costs about 1 KB in 2D and 3D.
 struct MemoryModel
 {
-    double fixed = 7.5e6;
+    double fixed = 5.0e6;
     double fluid = 0, wall = 0;
 };
 MemoryModel memory_model(const io::CaseConfig& config)
@@ -1238,8 +1238,8 @@ MemoryModel memory_model(const io::CaseConfig& config)
     const double neighbours =
         config.dimensions == 2 ? 3.14159 * support * support : 4.18879 * std::pow(support, 3);
     MemoryModel m;
-    m.fluid = 760 + 17.5 * neighbours;
-    m.wall = 14.5 * neighbours;
+    m.fluid = 690 + 17 * neighbours;
+    m.wall = 1000 + neighbours;
     return m;
 }
 

@@ -41,8 +41,8 @@ public:
     /// Drop the entries from n on (n <= size()); the blocks are kept for reuse.
     void truncate(std::size_t n) { size_ = std::min(size_, n); }
 
-    /// Copy entries [0, size()) to out, in order.
-    void copy_to(T* out) const
+    /// Copy entries [0, size()) to out, in order (converted to U).
+    template <class U> void copy_to(U* out) const
     {
         for (std::size_t b = 0, done = 0; done < size_; ++b)
         {

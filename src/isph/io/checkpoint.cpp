@@ -7,6 +7,8 @@
 
 #include <fstream>
 #include <iterator>
+#include <string_view>
+#include <vector>
 
 namespace isph::io
 {
@@ -15,9 +17,11 @@ namespace
 
 constexpr char magic[8] = {'I', 'S', 'P', 'H', 'C', 'K', 'P', 'T'};
 
-std::uint64_t fnv1a(const char* data, std::size_t n)
+constexpr std::uint64_t fnv1a_basis = 1469598103934665603ull;
+
+/// FNV-1a over data, continuing from hash h (so a file's parts can be hashed one after another).
+std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = fnv1a_basis)
 {
-    std::uint64_t h = 1469598103934665603ull;
     for (std::size_t i = 0; i < n; ++i)
     {
         h ^= static_cast<unsigned char>(data[i]);
@@ -70,25 +74,46 @@ private:
 
 void Checkpoint::write(const std::string& path) const
 {
-    std::string out(magic, sizeof(magic));
-    append(out, header.version);
-    append(out, header.dimensions);
-    append(out, header.step);
-    append(out, header.time);
-    append(out, header.fluid);
-    append(out, header.wall);
-    append(out, static_cast<std::uint32_t>(header.case_hash.size()));
-    out += header.case_hash;
-    append(out, static_cast<std::uint32_t>(blobs_.size()));
+    // The file is written as a sequence of parts (the small headers, and the blobs in place),
+    // not assembled in one string: at a million particles that string was one more copy of the
+    // whole state, grown by doubling, at the run's memory peak (docs/benchmarks.md, "Memory").
+    std::vector<std::string> heads; // header, then each blob's name and size
+    heads.reserve(blobs_.size() + 2);
+    std::string head(magic, sizeof(magic));
+    append(head, header.version);
+    append(head, header.dimensions);
+    append(head, header.step);
+    append(head, header.time);
+    append(head, header.fluid);
+    append(head, header.wall);
+    append(head, static_cast<std::uint32_t>(header.case_hash.size()));
+    head += header.case_hash;
+    append(head, static_cast<std::uint32_t>(blobs_.size()));
+    heads.push_back(std::move(head));
     for (const auto& [name, blob] : blobs_)
     {
-        append(out, static_cast<std::uint32_t>(name.size()));
-        out += name;
-        append(out, static_cast<std::uint64_t>(blob.size()));
-        out.append(blob.data(), blob.size());
+        std::string h;
+        append(h, static_cast<std::uint32_t>(name.size()));
+        h += name;
+        append(h, static_cast<std::uint64_t>(blob.size()));
+        heads.push_back(std::move(h));
     }
-    append(out, fnv1a(out.data(), out.size()));
-    write_file_atomic(path, out);
+    std::vector<std::string_view> parts;
+    parts.reserve(2 * blobs_.size() + 2);
+    parts.emplace_back(heads[0]);
+    std::size_t b = 1;
+    for (const auto& entry : blobs_)
+    {
+        parts.emplace_back(heads[b++]);
+        parts.emplace_back(entry.second.data(), entry.second.size());
+    }
+    std::uint64_t checksum = fnv1a_basis;
+    for (const std::string_view part : parts)
+        checksum = fnv1a(part.data(), part.size(), checksum);
+    std::string tail;
+    append(tail, checksum);
+    parts.emplace_back(tail);
+    write_file_atomic(path, parts);
 }
 
 Checkpoint Checkpoint::read(const std::string& path)

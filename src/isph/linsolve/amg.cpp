@@ -176,8 +176,9 @@ CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
     c.values.resize(us(c.offsets.back()));
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
+        // Each entry is summed in double (sum[j]) and rounded to the stored precision once.
         std::vector<Index> mark(us(b.columns), -1);
-        std::vector<Index> pos(us(b.columns), 0);
+        std::vector<Real> sum(us(b.columns), 0.0);
 #pragma omp for schedule(static)
         for (Index i = 0; i < a.rows; ++i)
         {
@@ -192,15 +193,16 @@ CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
                     if (mark[us(j)] != i)
                     {
                         mark[us(j)] = i;
-                        pos[us(j)] = next;
-                        c.cols[us(next)] = j;
-                        c.values[us(next)] = v * b.values[us(q)];
+                        c.cols[us(next)] = static_cast<ColumnIndex>(j);
+                        sum[us(j)] = v * b.values[us(q)];
                         ++next;
                     }
                     else
-                        c.values[us(pos[us(j)])] += v * b.values[us(q)];
+                        sum[us(j)] += v * b.values[us(q)];
                 }
             }
+            for (Index e = c.offsets[us(i)]; e < next; ++e)
+                c.values[us(e)] = static_cast<MatrixValue>(sum[us(c.cols[us(e)])]);
         }
     }
     return c;
@@ -317,7 +319,7 @@ StrengthGraph strength_graph(const CsrMatrix& a, Real theta)
             Real max_off = 0;
             for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
                 if (a.cols[us(p)] != i && std::isfinite(a.values[us(p)]))
-                    max_off = std::max(max_off, std::abs(a.values[us(p)]));
+                    max_off = std::max(max_off, static_cast<Real>(std::abs(a.values[us(p)])));
             for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
             {
                 const Real v = std::abs(a.values[us(p)]);
@@ -687,7 +689,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
     const Index* offsets = a.offsets.data();
     const ColumnIndex* cols = a.cols.data();
-    const Real* values = a.values.data();
+    const MatrixValue* values = a.values.data();
     const Real* inv_diag = l.inv_diag.data();
     const Real* old = l.old.data();
     const Real* bs = b.data();

@@ -22,7 +22,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
 
     const Index* offsets = a.offsets.data();
     const ColumnIndex* cols = a.cols.data();
-    const Real* values = a.values.data();
+    const MatrixValue* values = a.values.data();
     const Real* xs = x.data();
     Real* ys = y.data();
     const Index rows = a.rows;
@@ -51,7 +51,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
 
 double product_bytes(const CsrMatrix& a)
 {
-    return static_cast<double>(a.nonzeros()) * (sizeof(Real) + sizeof(ColumnIndex)) +
+    return static_cast<double>(a.nonzeros()) * (sizeof(MatrixValue) + sizeof(ColumnIndex)) +
            static_cast<double>(a.rows + 1) * sizeof(Index) +
            static_cast<double>(a.rows + a.columns) * sizeof(Real);
 }

@@ -19,6 +19,14 @@ constexpr Index parallel_min_work = 16384;
 /// Column index of a CsrMatrix entry.
 using ColumnIndex = std::int32_t;
 
+/// Stored value of a CsrMatrix entry. Every product, sum and solve is done in Real (double)
+/// whatever this is. Single precision was tried (session 7, docs/benchmarks.md): the 2D
+/// headline's memory peak fell by 18 %, but with the AMG levels stored in it too the model 2D
+/// Poisson problem
+/// took 13 instead of 12 iterations at 16x the unknowns (the unit test's bound is 12), so it
+/// waits until the AMG levels can keep double while the PPE matrix is single.
+using MatrixValue = Real;
+
 /// Square or rectangular sparse matrix in CSR form. Row r holds columns
 /// cols[offsets[r] .. offsets[r+1]) with values in the same positions. Columns inside a row
 /// need not be sorted, but each column appears at most once per row.
@@ -31,7 +39,7 @@ struct CsrMatrix
     /// 2^31 columns (solve() checks), and the PPE's passes are memory-bound, so 12 bytes per
     /// entry instead of 16 is a quarter less traffic and memory.
     std::vector<ColumnIndex> cols;
-    std::vector<Real> values;
+    std::vector<MatrixValue> values;
 
     Index nonzeros() const { return static_cast<Index>(cols.size()); }
 };

@@ -4,6 +4,9 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <cstring>
+
 namespace isph::neighbors
 {
 
@@ -115,55 +118,122 @@ template <int Dim> void CellGrid<Dim>::bin(std::span<const Vec<Dim>> points)
 
 template <int Dim>
 NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<Dim>> queries,
-                                 Real radius, Index skip_self_offset)
+                                 Real radius, Index skip_self_offset, NeighborList previous)
 {
-    // Each thread fills the lists of one contiguous chunk of queries into its own buffer, then
-    // (after the chunk bases are known) turns its counts into offsets and copies its buffer into
-    // place; the list is identical for any thread count.
+    // Each thread fills the lists of one contiguous chunk of queries, first into its share of
+    // the reused storage, then (past the share's end) into its own scratch blocks. Once the
+    // chunk bases are known the shares are closed up in place (or, after an overflow, all is
+    // copied to new storage once); the list is identical for any thread count.
+    using std::size_t;
     const Index n = static_cast<Index>(queries.size());
     NeighborList list;
-    list.offsets.assign(static_cast<std::size_t>(n) + 1, 0);
-    const int threads =
-        static_cast<std::size_t>(n) < parallel_min_items ? 1 : omp_get_max_threads();
-    std::vector<Index> chunk_base(static_cast<std::size_t>(threads) + 1, 0);
+    list.indices = std::move(previous.indices);
+    const std::vector<Index> old_offsets = std::move(previous.offsets);
+    list.offsets.assign(static_cast<size_t>(n) + 1, 0);
+    list.indices.resize(list.indices.capacity()); // value-initialises only the headroom
+    const size_t capacity = list.indices.size();
+    const int threads = static_cast<size_t>(n) < parallel_min_items ? 1 : omp_get_max_threads();
+    std::vector<size_t> share(static_cast<size_t>(threads) + 1, 0);
+    std::vector<Index> chunk_base(static_cast<size_t>(threads) + 1, 0);
+    bool overflowed = false;
+    std::vector<std::int32_t> moved; // new storage, only after an overflow
 #pragma omp parallel num_threads(threads)
     {
         const int t = omp_get_thread_num();
         const int nt = omp_get_num_threads();
         const Index begin = n * t / nt, end = n * (t + 1) / nt;
-        // The buffer lives on this thread's stack: kept side by side in a shared array, the
-        // threads' end pointers, written at every push_back, shared a cache line and the list
-        // took 1.8x the CPU time on two threads (perf, docs/benchmarks.md). Blocks, not a
-        // growing vector: the vector's doubling held up to 3x the list at the memory peak.
-        BlockBuffer<std::int32_t> local;
+#pragma omp single
+        {
+            // Shares in proportion to the old list's entries over each chunk of queries (by
+            // query count if the number of queries changed).
+            const bool same = old_offsets.size() == static_cast<size_t>(n) + 1 &&
+                              !old_offsets.empty() && old_offsets.back() > 0;
+            for (int u = 1; u < nt; ++u)
+            {
+                const Index at = n * u / nt;
+                const double fraction =
+                    same ? static_cast<double>(old_offsets[static_cast<size_t>(at)]) /
+                               static_cast<double>(old_offsets.back())
+                         : (n > 0 ? static_cast<double>(at) / static_cast<double>(n) : 0.0);
+                share[static_cast<size_t>(u)] = std::min(
+                    capacity, static_cast<size_t>(fraction * static_cast<double>(capacity)));
+            }
+            share[static_cast<size_t>(nt)] = capacity;
+        }
+        // Locals on this thread's stack: kept side by side in a shared array, the threads' end
+        // pointers, written at every entry, shared a cache line and the list took 1.8x the CPU
+        // time on two threads (perf, docs/benchmarks.md). Blocks, not a growing vector, for the
+        // overflow: the vector's doubling held up to 3x the list at the memory peak.
+        std::int32_t* const own = list.indices.data() + share[static_cast<size_t>(t)];
+        const size_t own_size = share[static_cast<size_t>(t) + 1] - share[static_cast<size_t>(t)];
+        size_t count = 0;
+        BlockBuffer<std::int32_t> overflow;
         for (Index q = begin; q < end; ++q)
         {
             const Index self = skip_self_offset >= 0 ? q + skip_self_offset : -1;
-            const std::size_t before = local.size();
-            grid.for_each_near(queries[static_cast<std::size_t>(q)], radius,
+            const size_t before = count;
+            grid.for_each_near(queries[static_cast<size_t>(q)], radius,
                                [&](Index j, const Vec<Dim>&, Real)
                                {
-                                   if (j != self)
-                                       local.push_back(static_cast<std::int32_t>(j));
+                                   if (j == self)
+                                       return;
+                                   if (count < own_size)
+                                       own[count] = static_cast<std::int32_t>(j);
+                                   else
+                                       overflow.push_back(static_cast<std::int32_t>(j));
+                                   ++count;
                                });
-            list.offsets[static_cast<std::size_t>(q) + 1] =
-                static_cast<Index>(local.size() - before);
+            list.offsets[static_cast<size_t>(q) + 1] = static_cast<Index>(count - before);
         }
-        chunk_base[static_cast<std::size_t>(t) + 1] = static_cast<Index>(local.size());
+        chunk_base[static_cast<size_t>(t) + 1] = static_cast<Index>(count);
+        if (overflow.size() > 0)
+        {
+#pragma omp atomic write
+            overflowed = true;
+        }
 #pragma omp barrier
 #pragma omp single
         {
-            for (std::size_t u = 1; u < chunk_base.size(); ++u)
+            for (size_t u = 1; u < chunk_base.size(); ++u)
                 chunk_base[u] += chunk_base[u - 1];
-            list.indices.resize(static_cast<std::size_t>(chunk_base.back()));
+            if (overflowed)
+            {
+                // Headroom for the next steps' growth, so that the overflow is not repeated.
+                const auto total = static_cast<size_t>(chunk_base.back());
+                moved.reserve(total + total / 20);
+                moved.resize(total);
+            }
         }
-        Index run = chunk_base[static_cast<std::size_t>(t)];
+        Index run = chunk_base[static_cast<size_t>(t)];
         for (Index q = begin; q < end; ++q)
         {
-            run += list.offsets[static_cast<std::size_t>(q) + 1];
-            list.offsets[static_cast<std::size_t>(q) + 1] = run;
+            run += list.offsets[static_cast<size_t>(q) + 1];
+            list.offsets[static_cast<size_t>(q) + 1] = run;
         }
-        local.copy_to(list.indices.data() + chunk_base[static_cast<std::size_t>(t)]);
+        if (overflowed)
+        {
+            std::int32_t* const to = moved.data() + chunk_base[static_cast<size_t>(t)];
+            const size_t in_share = std::min(count, own_size);
+            std::copy(own, own + in_share, to);
+            overflow.copy_to(to + in_share);
+        }
+    }
+    if (overflowed)
+        list.indices = std::move(moved);
+    else
+    {
+        // Close up the shares in thread order: no share overflowed, so each chunk's base is at
+        // most its share's start and the move goes down, never over a later share.
+        for (size_t u = 1; u + 1 < share.size() && u + 1 < chunk_base.size(); ++u)
+        {
+            const size_t from = share[u];
+            const auto to = static_cast<size_t>(chunk_base[u]);
+            const auto size = static_cast<size_t>(chunk_base[u + 1]) - to;
+            if (from != to && size > 0)
+                std::memmove(list.indices.data() + to, list.indices.data() + from,
+                             size * sizeof(std::int32_t));
+        }
+        list.indices.resize(static_cast<size_t>(chunk_base.back()));
     }
     return list;
 }
@@ -193,9 +263,9 @@ NeighborList brute_force_neighbor_list(std::span<const Vec<Dim>> points,
 template class CellGrid<2>;
 template class CellGrid<3>;
 template NeighborList build_neighbor_list<2>(const CellGrid<2>&, std::span<const Vec<2>>, Real,
-                                             Index);
+                                             Index, NeighborList);
 template NeighborList build_neighbor_list<3>(const CellGrid<3>&, std::span<const Vec<3>>, Real,
-                                             Index);
+                                             Index, NeighborList);
 template NeighborList brute_force_neighbor_list<2>(std::span<const Vec<2>>, std::span<const Vec<2>>,
                                                    Real, Index);
 template NeighborList brute_force_neighbor_list<3>(std::span<const Vec<3>>, std::span<const Vec<3>>,

@@ -106,9 +106,16 @@ private:
 /// `radius`. If `skip_self_offset` >= 0, binned point (q + skip_self_offset) is skipped for
 /// query q (queries are the binned points themselves). OpenMP over queries; the result does not
 /// depend on the thread count.
+///
+/// `previous`, if given, is a list to be replaced (the last step's, stale once the points have
+/// moved): the new list is written into its storage in place, each thread into a share sized
+/// by the old list's counts over the same queries, and the shares are then closed up. So a
+/// rebuild needs no second copy of the list as long as the new one fits in the old one's
+/// capacity (5 % headroom is reserved); otherwise the entries past a thread's share go to
+/// scratch blocks and the list is copied to new storage once.
 template <int Dim>
 NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<Dim>> queries,
-                                 Real radius, Index skip_self_offset);
+                                 Real radius, Index skip_self_offset, NeighborList previous = {});
 
 /// Reference O(N^2) neighbour list for tests, same conventions, each list sorted ascending.
 template <int Dim>

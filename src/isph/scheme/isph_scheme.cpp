@@ -179,15 +179,15 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     const auto order = grid_.sort_order(fluid_pos);
     ps.permute_fluid(order);
     grid_.bin(std::span<const Vec<Dim>>(ps.position.data(), us(ps.size())));
-    // The old lists are stale once the fluid block is re-sorted; freed before the new ones are
-    // built, so that those and the build's buffers take the old lists' memory rather than add
-    // to the run's memory peak (docs/benchmarks.md, "Memory").
-    fluid_neighbors_ = {};
-    marker_neighbors_ = {};
+    // The old lists are stale once the fluid block is re-sorted: the new ones are built in
+    // their storage, so that a rebuild adds no second copy of the lists to the run's memory
+    // peak (docs/benchmarks.md, "Memory").
     fluid_neighbors_ = neighbors::build_neighbor_list(
-        grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0);
+        grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0,
+        std::move(fluid_neighbors_));
     marker_neighbors_ = neighbors::build_neighbor_list(
-        grid_, std::span<const Vec<Dim>>(ps.marker.data(), us(ps.n_wall)), kernel_.support(), -1);
+        grid_, std::span<const Vec<Dim>>(ps.marker.data(), us(ps.n_wall)), kernel_.support(), -1,
+        std::move(marker_neighbors_));
     // Where each marker's fluid-neighbour weights start (marker_weights_).
     const Index nf = ps.n_fluid;
     marker_weight_offsets_.assign(us(ps.n_wall) + 1, 0);
@@ -638,12 +638,15 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                                                                       ps.density[j], rho_0, f_ij);
                 if (correct)
                     c += (ps.mass[j] / ps.density[j]) * m_i.dot(b_inv * g);
-                diag -= c;
+                // The coefficient as stored (linsolve::MatrixValue); the diagonal sums the
+                // stored ones, so the row still sums to zero up to the diagonal's own rounding.
+                const auto c_stored = static_cast<linsolve::MatrixValue>(c);
+                diag -= c_stored;
                 const Index col = unknown_[j];
                 if (col >= 0)
                 {
                     matrix_.cols[us(pos)] = col;
-                    matrix_.values[us(pos)] = c;
+                    matrix_.values[us(pos)] = c_stored;
                     ++pos;
                 }
                 // Walls: with the flux form of the Neumann condition the wall particle carries
@@ -655,7 +658,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 div_u += sph::divergence_term<Dim>(ps.mass[j] / ps.density[j],
                                                    ps.velocity_star[us(i)], u_j, g);
             }
-            matrix_.values[us(diag_pos)] = diag;
+            matrix_.values[us(diag_pos)] = static_cast<linsolve::MatrixValue>(diag);
             // Asai et al. 2012: source = (rho_0/dt) div u* + alpha (rho_0 - rho_i)/dt^2.
             const Real alpha = (parameters_.relaxation_full_support_only && surface_neighbor)
                                    ? 0.0
@@ -683,7 +686,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 if (unknown_[us(j)] < 0)
                     continue;
                 matrix_.cols[us(pos)] = unknown_[us(j)];
-                matrix_.values[us(pos)] = -s_j;
+                matrix_.values[us(pos)] = static_cast<linsolve::MatrixValue>(-s_j);
                 ++pos;
             }
             matrix_.values[us(diag_pos)] = 1.0;

@@ -121,3 +121,46 @@ TEST(CellGrid, LargeSetsSortAndListTheSameOnAnyThreadCount)
         EXPECT_EQ(a, b) << q;
     }
 }
+
+TEST(CellGrid, ListRebuiltInThePreviousListsStorage)
+{
+    // A rebuild into the previous list's storage (the time loop's path) gives the same list as
+    // a fresh build, on 1, 2 and 3 threads, whether the new list fits in that storage (the
+    // points moved a little: written in place, the per-thread shares closed up) or not (twice
+    // the points: the shares overflow and the list is copied to new storage).
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Vec<2>> p(30000);
+    for (auto& x : p)
+        x = Vec<2>(u(rng), u(rng));
+    std::vector<Vec<2>> moved = p;
+    std::normal_distribution<double> jiggle(0.0, 0.002);
+    for (auto& x : moved)
+        x = (x + Vec<2>(jiggle(rng), jiggle(rng))).cwiseMax(0.0).cwiseMin(1.0);
+    std::vector<Vec<2>> more = p;
+    for (std::size_t a = 0; a < p.size(); ++a)
+        more.push_back(Vec<2>(u(rng), u(rng)));
+    for (int threads : {1, 2, 3})
+    {
+        omp_set_num_threads(threads);
+        neighbors::CellGrid<2> grid(Vec<2>(0, 0), Vec<2>(1, 1), 0.02);
+        grid.bin(p);
+        auto list = neighbors::build_neighbor_list<2>(grid, p, 0.02, 0);
+        for (const auto* pts : {&moved, &more, &p})
+        {
+            neighbors::CellGrid<2> g(Vec<2>(0, 0), Vec<2>(1, 1), 0.02);
+            g.bin(*pts);
+            const auto fresh = neighbors::build_neighbor_list<2>(g, *pts, 0.02, 0);
+            const auto* storage = list.indices.data();
+            const bool fits = fresh.indices.size() <= list.indices.capacity();
+            list = neighbors::build_neighbor_list<2>(g, *pts, 0.02, 0, std::move(list));
+            EXPECT_EQ(list.offsets, fresh.offsets) << threads;
+            EXPECT_EQ(list.indices, fresh.indices) << threads;
+            if (fits && threads == 1)
+            {
+                EXPECT_EQ(list.indices.data(), storage) << "rebuilt in place";
+            }
+        }
+    }
+    omp_set_num_threads(1);
+}
