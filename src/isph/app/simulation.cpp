@@ -1219,9 +1219,9 @@ private:
     LastGood last_good_;
 };
 
-/// The memory model (docs/benchmarks.md, "Memory"): a fixed part plus bytes per fluid and per
-/// wall particle, each a per-particle part (the SoA fields and their last-good copy) and a part
-/// per neighbour in a full lattice support (the neighbour list, the PPE row and its AMG
+/// The memory model (docs/benchmarks.md, "What each change bought"): a fixed part plus bytes per
+/// fluid and per wall particle, each a per-particle part (the SoA fields and their last-good copy)
+/// and a part per neighbour in a full lattice support (the neighbour list, the PPE row and its AMG
 /// hierarchy; a wall particle carries its marker's list, its PPE row and interpolation weights).
 /// Coefficients fitted to the peak resident memory of 17 runs on 2026-12-17 (session 7, after
 /// that session's memory changes: 2D dam break and flume, 3D dam break, 1 and 2 threads, 8 800

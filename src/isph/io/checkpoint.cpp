@@ -76,7 +76,8 @@ void Checkpoint::write(const std::string& path) const
 {
     // The file is written as a sequence of parts (the small headers, and the blobs in place),
     // not assembled in one string: at a million particles that string was one more copy of the
-    // whole state, grown by doubling, at the run's memory peak (docs/benchmarks.md, "Memory").
+    // whole state, grown by doubling, at the run's memory peak (docs/benchmarks.md, "What each
+    // change bought", session 7).
     std::vector<std::string> heads; // header, then each blob's name and size
     heads.reserve(blobs_.size() + 2);
     std::string head(magic, sizeof(magic));

@@ -20,11 +20,11 @@ constexpr Index parallel_min_work = 16384;
 using ColumnIndex = std::int32_t;
 
 /// Stored value of a CsrMatrix entry. Every product, sum and solve is done in Real (double)
-/// whatever this is. Single precision was tried (session 7, docs/benchmarks.md): the 2D
-/// headline's memory peak fell by 18 %, but with the AMG levels stored in it too the model 2D
-/// Poisson problem
-/// took 13 instead of 12 iterations at 16x the unknowns (the unit test's bound is 12), so it
-/// waits until the AMG levels can keep double while the PPE matrix is single.
+/// whatever this is. Single precision was tried (session 7, docs/linsolve.md, "Precision of the
+/// stored matrices"): the 2D headline's memory peak fell by 18 %, but with the AMG levels stored
+/// in it too the model 2D Poisson problem took 13 instead of 12 iterations at 16x the unknowns
+/// (the unit test's bound is 12), so it waits until the AMG levels can keep double while the PPE
+/// matrix is single.
 using MatrixValue = Real;
 
 /// Square or rectangular sparse matrix in CSR form. Row r holds columns

@@ -181,7 +181,7 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     grid_.bin(std::span<const Vec<Dim>>(ps.position.data(), us(ps.size())));
     // The old lists are stale once the fluid block is re-sorted: the new ones are built in
     // their storage, so that a rebuild adds no second copy of the lists to the run's memory
-    // peak (docs/benchmarks.md, "Memory").
+    // peak (docs/benchmarks.md, "What each change bought", session 7).
     fluid_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0,
         std::move(fluid_neighbors_));
@@ -702,7 +702,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
         }
     }
     // The marker weights live on in the wall rows; released so that they do not add to the
-    // memory peak of the solve (docs/benchmarks.md, "Memory").
+    // memory peak of the solve (docs/benchmarks.md, "What each change bought", session 7).
     marker_weights_ = std::vector<Real>();
 }
 
