@@ -81,6 +81,7 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.solver.tolerance = c.tolerance;
     p.solver.max_iterations = c.max_iterations;
     p.amg_reuse_steps = c.amg_reuse_steps;
+    p.single_precision_matrix = c.matrix_precision == "single";
     p.domain_lo = s.domain_lo;
     p.domain_hi = s.domain_hi;
     return p;
@@ -1086,7 +1087,8 @@ private:
         j["wall_time_s"] = wall;
         j["ppe"] = {{"mean_iterations", steps > 0 ? double(ppe_iterations_sum_) / steps : 0.0},
                     {"max_iterations", ppe_iterations_max_},
-                    {"preconditioner_builds", ppe_preconditioner_builds_}};
+                    {"preconditioner_builds", ppe_preconditioner_builds_},
+                    {"matrix_precision", config_.matrix_precision}};
         nlohmann::json gauges = nlohmann::json::object();
         for (size_t g = 0; g < config_.gauges.size(); ++g)
         {
@@ -1223,10 +1225,10 @@ private:
 /// fluid and per wall particle, each a per-particle part (the SoA fields and their last-good copy)
 /// and a part per neighbour in a full lattice support (the neighbour list, the PPE row and its AMG
 /// hierarchy; a wall particle carries its marker's list, its PPE row and interpolation weights).
-/// Coefficients fitted to the peak resident memory of 17 runs on 2026-12-17 (session 7, after
-/// that session's memory changes: 2D dam break and flume, 3D dam break, 1 and 2 threads, 8 800
-/// to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit columns): every run within
-/// 6.1 % of the model (docs/benchmarks.md). A wall particle costs about 1 KB in 2D and 3D.
+/// Coefficients fitted to the peak resident memory of 17 runs (2D dam break and flume, 3D dam
+/// break, 1 and 2 threads, 8 800 to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit
+/// columns): with the PPE matrix in single precision on 2026-12-17 (session 8), every run within
+/// 4.7 % of the model; in double precision (session 7's build, the same code path), within 6.1 %.
 struct MemoryModel
 {
     double fixed = 5.0e6;
@@ -1238,8 +1240,17 @@ MemoryModel memory_model(const io::CaseConfig& config)
     const double neighbours =
         config.dimensions == 2 ? 3.14159 * support * support : 4.18879 * std::pow(support, 3);
     MemoryModel m;
-    m.fluid = 690 + 17 * neighbours;
-    m.wall = 1000 + neighbours;
+    if (config.matrix_precision == "double")
+    {
+        m.fluid = 690 + 17 * neighbours;
+        m.wall = 1000 + neighbours;
+    }
+    else
+    {
+        m.fixed = 5.7e6;
+        m.fluid = 620 + 13.6 * neighbours;
+        m.wall = 660 + 3 * neighbours;
+    }
     return m;
 }
 

@@ -124,6 +124,8 @@ struct CaseConfig
     std::string preconditioner = "amg"; ///< "none" | "jacobi" | "ilu0" | "amg"
     /// amg: the hierarchy is kept for up to this many PPE solves (1: built every step)
     int amg_reuse_steps = 4;
+    /// "single" | "double": stored precision of the PPE matrix values (sums stay double).
+    std::string matrix_precision = "single";
     std::string pressure_gradient =
         "corrected";                     ///< "corrected" | "hybrid" | "symmetric" | "difference"
     bool clamp_negative_pressure = true; ///< gauge pressure < 0 set to 0 after each solve

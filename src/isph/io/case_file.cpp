@@ -71,7 +71,7 @@ const KeyList& schema_keys(std::string_view table)
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
           "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
           "gradient_reference_density", "consistent_laplacian", "relaxation_full_support",
-          "amg_reuse_steps"}},
+          "amg_reuse_steps", "matrix_precision"}},
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"collision", {"distance"}},
         {"boundary", {"slip_ratio", "wall_layers"}},
@@ -925,6 +925,8 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.preconditioner =
         choice(pp, "preconditioner", {"none", "jacobi", "ilu0", "amg"}, std::string("amg"));
     c.amg_reuse_steps = integer(pp, "amg_reuse_steps", 1, 100, CaseConfig{}.amg_reuse_steps);
+    c.matrix_precision =
+        choice(pp, "matrix_precision", {"single", "double"}, std::string("single"));
     c.pressure_gradient =
         choice(pp, "pressure_gradient", {"corrected", "hybrid", "symmetric", "difference"},
                std::string("corrected"));
@@ -1354,6 +1356,10 @@ std::string resolved_case_toml(const CaseConfig& c)
     flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
     if (c.amg_reuse_steps != defaults.amg_reuse_steps)
         os << "amg_reuse_steps = " << c.amg_reuse_steps << "\n";
+    // Written unless "double", the precision of every build before the key existed: their cases
+    // (and checkpoints) hash as "double" and can be resumed by saying so.
+    if (c.matrix_precision != "double")
+        os << "matrix_precision = " << toml_string(c.matrix_precision) << "\n";
     os << "\n[collision]\n"
        << "distance = " << toml_real(c.collision_distance) << "\n";
     // [shifting] only when it differs from its defaults (off), so that the hash of every case

@@ -21,6 +21,10 @@
 #include <omp.h>
 #endif
 
+/// Forces a lambda inline: GCC left the smoother's per-entry lambdas of the diagonal-first path
+/// as calls, which made that path slower than the general one (measured on the 2D PPE).
+#define ISPH_INLINE_LAMBDA __attribute__((always_inline))
+
 namespace isph::linsolve
 {
 namespace
@@ -141,7 +145,7 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
 /// build_rows: the product is the largest matrix of the set-up, and counting first allocates it
 /// exactly (build_rows' growing per-thread buffers held up to 3x its size at the peak, measured
 /// with massif on the 3D dam break; the two forms took the same time on one thread).
-CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
+template <class MatrixA> CsrMatrix multiply_matrices(const MatrixA& a, const CsrMatrix& b)
 {
     CsrMatrix c;
     c.rows = a.rows;
@@ -202,7 +206,7 @@ CsrMatrix multiply_matrices(const CsrMatrix& a, const CsrMatrix& b)
                 }
             }
             for (Index e = c.offsets[us(i)]; e < next; ++e)
-                c.values[us(e)] = static_cast<MatrixValue>(sum[us(c.cols[us(e)])]);
+                c.values[us(e)] = sum[us(c.cols[us(e)])];
         }
     }
     return c;
@@ -308,7 +312,7 @@ struct StrengthGraph
     }
 };
 
-StrengthGraph strength_graph(const CsrMatrix& a, Real theta)
+template <class Matrix> StrengthGraph strength_graph(const Matrix& a, Real theta)
 {
     // Directed strong connections (a pattern: no values).
     StrengthGraph g;
@@ -396,7 +400,8 @@ Index aggregate(const StrengthGraph& g, std::vector<Index>& agg)
 
 /// Smoothed prolongator P = (I - omega D^-1 A) P0, P0 the aggregate indicator (rows of
 /// isolated nodes of P0 are empty). omega = weight / (Gershgorin bound of D^-1 A).
-CsrMatrix smoothed_prolongator(const CsrMatrix& a, const std::vector<Real>& inv_diag,
+template <class Matrix>
+CsrMatrix smoothed_prolongator(const Matrix& a, const std::vector<Real>& inv_diag,
                                const std::vector<Index>& agg, Index aggregates, Real weight,
                                Real tau)
 {
@@ -475,7 +480,16 @@ double seconds_since(std::chrono::steady_clock::time_point& t)
     return s;
 }
 
-std::vector<Real> inverse_diagonal(const CsrMatrix& a)
+/// True if every row's first entry is its diagonal (the smoother's fast path).
+template <class Matrix> bool diagonal_first(const Matrix& a)
+{
+    for (Index i = 0; i < a.rows; ++i)
+        if (a.offsets[us(i)] == a.offsets[us(i) + 1] || a.cols[us(a.offsets[us(i)])] != i)
+            return false;
+    return true;
+}
+
+template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a)
 {
     std::vector<Real> d(us(a.rows));
     for_each_index(a.rows,
@@ -492,21 +506,23 @@ std::vector<Real> inverse_diagonal(const CsrMatrix& a)
 
 } // namespace
 
-AmgHierarchy::AmgHierarchy(const CsrMatrix& a, const AmgOptions& options)
+AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
     : options_(options), fine_nonzeros_(a.nonzeros())
 {
-    if (a.rows != a.columns)
-        throw InputError("amg: matrix is " + std::to_string(a.rows) + " x " +
-                         std::to_string(a.columns) + ", must be square");
+    if (a.rows() != a.columns())
+        throw InputError("amg: matrix is " + std::to_string(a.rows()) + " x " +
+                         std::to_string(a.columns()) + ", must be square");
     levels_.reserve(us(options_.max_levels));
     levels_.emplace_back();
-    levels_.back().a = &a;
+    levels_.back().a = a;
     auto clock = std::chrono::steady_clock::now();
     while (true)
     {
         Level& l = levels_.back();
-        l.inv_diag = inverse_diagonal(*l.a);
-        const Index n = l.a->rows;
+        l.inv_diag = l.a->visit([](const auto& m) { return inverse_diagonal(m); });
+        l.diagonal_first = options_.diagonal_first_path &&
+                           l.a->visit([](const auto& m) { return diagonal_first(m); });
+        const Index n = l.a->rows();
         l.res.resize(us(n));
         l.old.resize(us(n));
         if (levels_.size() > 1)
@@ -518,29 +534,39 @@ AmgHierarchy::AmgHierarchy(const CsrMatrix& a, const AmgOptions& options)
         if (n <= options_.max_coarse || static_cast<int>(levels_.size()) >= options_.max_levels)
             break;
         std::vector<Index> agg;
-        const Index aggregates = aggregate(strength_graph(*l.a, options_.strength), agg);
+        const Index aggregates = aggregate(
+            l.a->visit([&](const auto& m) { return strength_graph(m, options_.strength); }), agg);
         times_.aggregation += seconds_since(clock);
         if (aggregates == 0 || aggregates > n - n / 10) // no coarsening left
             break;
-        l.p = smoothed_prolongator(*l.a, l.inv_diag, agg, aggregates, options_.prolongation_weight,
-                                   options_.truncation);
+        l.p = l.a->visit(
+            [&](const auto& m)
+            {
+                return smoothed_prolongator(m, l.inv_diag, agg, aggregates,
+                                            options_.prolongation_weight, options_.truncation);
+            });
         l.r = transpose(l.p);
         times_.prolongator += seconds_since(clock);
-        CsrMatrix coarse = multiply_matrices(l.r, multiply_matrices(*l.a, l.p));
+        CsrMatrix coarse = multiply_matrices(
+            l.r, l.a->visit([&](const auto& m) { return multiply_matrices(m, l.p); }));
         times_.galerkin += seconds_since(clock);
         levels_.emplace_back();
         levels_.back().a_owned = std::move(coarse);
-        levels_.back().a = &levels_.back().a_owned;
+        levels_.back().a = levels_.back().a_owned;
     }
-    if (levels_.back().a->rows <= dense_limit)
+    if (levels_.back().a->rows() <= dense_limit)
         factor_coarse(*levels_.back().a);
     times_.coarse += seconds_since(clock);
 }
 
-bool AmgHierarchy::refresh_finest(const CsrMatrix& a, std::span<const Index> old_row)
+bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old_row)
 {
     if (levels_.size() < 2)
         return false;
+    struct Shape // the new matrix's shape; its values are read through a_ref
+    {
+        Index rows, columns;
+    } a{a_ref.rows(), a_ref.columns()};
     if (a.rows != a.columns || static_cast<Index>(old_row.size()) != a.rows)
         throw InputError("amg refresh: matrix is " + std::to_string(a.rows) + " x " +
                          std::to_string(a.columns) + " with " + std::to_string(old_row.size()) +
@@ -583,11 +609,13 @@ bool AmgHierarchy::refresh_finest(const CsrMatrix& a, std::span<const Index> old
                    });
     l.p = std::move(p);
     l.r = transpose(l.p);
-    l.a = &a;
-    l.inv_diag = inverse_diagonal(a);
+    l.a = a_ref;
+    l.inv_diag = a_ref.visit([](const auto& m) { return inverse_diagonal(m); });
+    l.diagonal_first = options_.diagonal_first_path &&
+                       a_ref.visit([](const auto& m) { return diagonal_first(m); });
     l.res.assign(us(a.rows), 0.0);
     l.old.assign(us(a.rows), 0.0);
-    fine_nonzeros_ = a.nonzeros();
+    fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
     return true;
 }
@@ -596,7 +624,7 @@ std::vector<Index> AmgHierarchy::level_rows() const
 {
     std::vector<Index> rows;
     for (const auto& l : levels_)
-        rows.push_back(l.a->rows);
+        rows.push_back(l.a->rows());
     return rows;
 }
 
@@ -608,15 +636,19 @@ Real AmgHierarchy::operator_complexity() const
     return fine_nonzeros_ > 0 ? total / static_cast<Real>(fine_nonzeros_) : 1;
 }
 
-void AmgHierarchy::factor_coarse(const CsrMatrix& a)
+void AmgHierarchy::factor_coarse(CsrMatrixRef a_ref)
 {
-    const Index n = a.rows;
+    const Index n = a_ref.rows();
     coarse_n_ = n;
     lu_.assign(us(n * n), 0.0);
     pivot_.resize(us(n));
-    for (Index i = 0; i < n; ++i)
-        for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
-            lu_[us(i * n + a.cols[us(p)])] += a.values[us(p)];
+    a_ref.visit(
+        [&](const auto& a)
+        {
+            for (Index i = 0; i < n; ++i)
+                for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                    lu_[us(i * n + a.cols[us(p)])] += a.values[us(p)];
+        });
     Real scale = 0;
     for (const Real v : lu_)
         scale = std::max(scale, std::isfinite(v) ? std::abs(v) : Real(0));
@@ -674,7 +706,13 @@ void AmgHierarchy::solve_coarse(ConstVector b, Vector x) const
 void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward,
                           bool zero_guess) const
 {
-    const CsrMatrix& a = *l.a;
+    l.a->visit([&](const auto& a) { smooth_with(a, l, b, x, backward, zero_guess); });
+}
+
+template <class Matrix>
+void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, Vector x,
+                               bool backward, bool zero_guess) const
+{
     const Index n = a.rows;
     const Index blocks = (n + smoother_block - 1) / smoother_block;
     const auto start = std::chrono::steady_clock::now();
@@ -689,7 +727,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
     const Index* offsets = a.offsets.data();
     const ColumnIndex* cols = a.cols.data();
-    const MatrixValue* values = a.values.data();
+    const auto* values = a.values.data();
     const Real* inv_diag = l.inv_diag.data();
     const Real* old = l.old.data();
     const Real* bs = b.data();
@@ -710,11 +748,12 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
         // stays in memory and chains every entry through a store and a reload (the sweep ran at
         // 3.7 products' time; docs/benchmarks.md). The source of x_j is chosen by pointer, one
         // load per entry.
+        auto own_block = [&](Index j) ISPH_INLINE_LAMBDA
+        { return static_cast<std::uint64_t>(j - begin) < size; };
         auto term = [&](Index i, Index p)
         {
             const Index j = cols[p];
-            const bool own = static_cast<std::uint64_t>(j - begin) < size;
-            const Real* source = own ? xs : old;
+            const Real* source = own_block(j) ? xs : old;
             return j == i ? Real(0) : values[p] * source[j];
         };
         auto row = [&](Index i, bool descending)
@@ -749,8 +788,68 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
             }
             xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
         };
+        // Rows whose diagonal is their first entry (the PPE assembles them so): the same sums
+        // without the diagonal's test, each entry in the same partial sum as in row(), which
+        // adds an exact 0 for the diagonal, so the bits are the same. The test and select per
+        // entry were a fifth of the sweep's time on the 2D PPE (docs/benchmarks.md).
+        auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
+        { return values[p] * (own_block(cols[p]) ? xs : old)[cols[p]]; };
+        auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
+        {
+            Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
+            const Index first = offsets[i], last = offsets[i + 1];
+            if (descending)
+            {
+                Index p = last - 1;
+                for (; p - 3 > first; p -= 4)
+                {
+                    s0 -= off_diagonal(p);
+                    s1 -= off_diagonal(p - 1);
+                    s2 -= off_diagonal(p - 2);
+                    s3 -= off_diagonal(p - 3);
+                }
+                if (p - 3 == first) // row()'s last group: p, p-1, p-2 and the diagonal
+                {
+                    s0 -= off_diagonal(p);
+                    s1 -= off_diagonal(p - 1);
+                    s2 -= off_diagonal(p - 2);
+                }
+                else
+                    for (; p > first; --p)
+                        s0 -= off_diagonal(p);
+            }
+            else if (last - first >= 4) // row()'s first group: the diagonal, then s1, s2, s3
+            {
+                s1 -= off_diagonal(first + 1);
+                s2 -= off_diagonal(first + 2);
+                s3 -= off_diagonal(first + 3);
+                Index p = first + 4;
+                for (; p + 4 <= last; p += 4)
+                {
+                    s0 -= off_diagonal(p);
+                    s1 -= off_diagonal(p + 1);
+                    s2 -= off_diagonal(p + 2);
+                    s3 -= off_diagonal(p + 3);
+                }
+                for (; p < last; ++p)
+                    s0 -= off_diagonal(p);
+            }
+            else
+                for (Index p = first + 1; p < last; ++p)
+                    s0 -= off_diagonal(p);
+            xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
+        };
         const Index end = begin + static_cast<Index>(size);
-        if (backward)
+        if (l.diagonal_first)
+        {
+            if (backward)
+                for (Index i = end - 1; i >= begin; --i)
+                    row_diagonal_first(i, true);
+            else
+                for (Index i = begin; i < end; ++i)
+                    row_diagonal_first(i, false);
+        }
+        else if (backward)
             for (Index i = end - 1; i >= begin; --i)
                 row(i, true);
         else
@@ -766,7 +865,7 @@ void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward
 void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
 {
     const Level& l = levels_[k];
-    const Index n = l.a->rows;
+    const Index n = l.a->rows();
     if (k + 1 == levels_.size())
     {
         if (coarse_n_ == n)

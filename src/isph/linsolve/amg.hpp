@@ -16,6 +16,7 @@
 
 #include "isph/linsolve/csr_matrix.hpp"
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct AmgOptions
     int post_sweeps = 1;    ///< and after it (backward order)
     Index max_coarse = 256; ///< a level with at most this many rows is solved by dense LU
     int max_levels = 12;
+    /// Levels whose rows all start with their diagonal (the PPE's finest) are smoothed by a
+    /// path without the per-entry diagonal test; false takes the general path everywhere (the
+    /// same bits, slower: for the test that compares the two).
+    bool diagonal_first_path = true;
 };
 
 /// Wall seconds of the parts of the set-up (summed over the levels).
@@ -54,9 +59,11 @@ struct AmgSetupTimes
 class AmgHierarchy
 {
 public:
-    /// Builds the levels of A (square, columns unique per row). A must outlive the hierarchy:
-    /// the finest level uses it in place (no copy of the largest matrix).
-    AmgHierarchy(const CsrMatrix& a, const AmgOptions& options = {});
+    /// Builds the levels of A (square, columns unique per row; single or double values). A must
+    /// outlive the hierarchy: the finest level uses it in place (no copy of the largest matrix).
+    /// The coarse levels are double whatever A stores: their entries are sums of many products,
+    /// and their rounding in single precision cost iterations (docs/linsolve.md).
+    AmgHierarchy(CsrMatrixRef a, const AmgOptions& options = {});
     AmgHierarchy(const AmgHierarchy&) = delete; // levels point into their own storage
     AmgHierarchy& operator=(const AmgHierarchy&) = delete;
 
@@ -69,14 +76,11 @@ public:
     /// (old_row[i] < 0: an empty row, that unknown is left to the smoother), the coarse levels
     /// are kept. A must outlive the hierarchy, as in the constructor. Returns false and leaves
     /// the hierarchy unchanged if it has a single level (a direct solve of the old matrix).
-    bool refresh_finest(const CsrMatrix& a, std::span<const Index> old_row);
+    bool refresh_finest(CsrMatrixRef a, std::span<const Index> old_row);
 
     int levels() const { return static_cast<int>(levels_.size()); }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
-    const CsrMatrix& level_operator(int k) const
-    {
-        return *levels_.at(static_cast<std::size_t>(k)).a;
-    }
+    CsrMatrixRef level_operator(int k) const { return *levels_.at(static_cast<std::size_t>(k)).a; }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;
     /// Sum of the non-zeros of all levels over those of A.
@@ -88,18 +92,22 @@ public:
 private:
     struct Level
     {
-        CsrMatrix a_owned;            ///< operator of a coarse level (empty on the finest)
-        const CsrMatrix* a = nullptr; ///< operator of this level
-        std::vector<Real> inv_diag;   ///< 1 / a_ii (1 where a_ii is zero or not finite)
-        CsrMatrix p;                  ///< prolongation to this level from the next coarser
-        CsrMatrix r;                  ///< restriction P^T
+        CsrMatrix a_owned;             ///< operator of a coarse level (empty on the finest)
+        std::optional<CsrMatrixRef> a; ///< operator of this level (always set)
+        std::vector<Real> inv_diag;    ///< 1 / a_ii (1 where a_ii is zero or not finite)
+        bool diagonal_first = false;   ///< every row's first entry is its diagonal
+        CsrMatrix p;                   ///< prolongation to this level from the next coarser
+        CsrMatrix r;                   ///< restriction P^T
         mutable std::vector<Real> x, b, res, old;
     };
 
     void smooth(const Level& l, std::span<const Real> b, std::span<Real> x, bool backward,
                 bool zero_guess) const;
+    template <class Matrix>
+    void smooth_with(const Matrix& a, const Level& l, std::span<const Real> b, std::span<Real> x,
+                     bool backward, bool zero_guess) const;
     void cycle(std::size_t k, std::span<const Real> b, std::span<Real> x) const;
-    void factor_coarse(const CsrMatrix& a);
+    void factor_coarse(CsrMatrixRef a);
     void solve_coarse(std::span<const Real> b, std::span<Real> x) const;
 
     AmgOptions options_;

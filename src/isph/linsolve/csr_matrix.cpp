@@ -10,7 +10,8 @@
 namespace isph::linsolve
 {
 
-void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
+template <class Value>
+void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y)
 {
     // O(1) shape checks only: this runs every Krylov iteration. solve() validates the structure.
     if (static_cast<Index>(x.size()) != a.columns || static_cast<Index>(y.size()) != a.rows ||
@@ -22,7 +23,7 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
 
     const Index* offsets = a.offsets.data();
     const ColumnIndex* cols = a.cols.data();
-    const MatrixValue* values = a.values.data();
+    const Value* values = a.values.data();
     const Real* xs = x.data();
     Real* ys = y.data();
     const Index rows = a.rows;
@@ -49,14 +50,15 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y)
     }
 }
 
-double product_bytes(const CsrMatrix& a)
+template <class Value> double product_bytes(const BasicCsrMatrix<Value>& a)
 {
-    return static_cast<double>(a.nonzeros()) * (sizeof(MatrixValue) + sizeof(ColumnIndex)) +
+    return static_cast<double>(a.nonzeros()) * (sizeof(Value) + sizeof(ColumnIndex)) +
            static_cast<double>(a.rows + 1) * sizeof(Index) +
            static_cast<double>(a.rows + a.columns) * sizeof(Real);
 }
 
-void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y,
+template <class Value>
+void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
               MatrixTraffic& traffic)
 {
     const auto start = std::chrono::steady_clock::now();
@@ -65,5 +67,28 @@ void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     traffic.bytes += product_bytes(a);
 }
+
+double product_bytes(CsrMatrixRef a)
+{
+    return a.visit([](const auto& m) { return product_bytes(m); });
+}
+
+void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y)
+{
+    a.visit([&](const auto& m) { multiply(m, x, y); });
+}
+
+void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y, MatrixTraffic& traffic)
+{
+    a.visit([&](const auto& m) { multiply(m, x, y, traffic); });
+}
+
+template double product_bytes(const CsrMatrix&);
+template double product_bytes(const CsrMatrixSingle&);
+template void multiply(const CsrMatrix&, std::span<const Real>, std::span<Real>);
+template void multiply(const CsrMatrixSingle&, std::span<const Real>, std::span<Real>);
+template void multiply(const CsrMatrix&, std::span<const Real>, std::span<Real>, MatrixTraffic&);
+template void multiply(const CsrMatrixSingle&, std::span<const Real>, std::span<Real>,
+                       MatrixTraffic&);
 
 } // namespace isph::linsolve

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <variant>
 #include <vector>
 
 namespace isph::linsolve
@@ -16,22 +17,16 @@ namespace isph::linsolve
 /// loop guarded by it is element- or row-wise, or sums fixed blocks).
 constexpr Index parallel_min_work = 16384;
 
-/// Column index of a CsrMatrix entry.
+/// Column index of a CSR matrix entry.
 using ColumnIndex = std::int32_t;
 
-/// Stored value of a CsrMatrix entry. Every product, sum and solve is done in Real (double)
-/// whatever this is. Single precision was tried (session 7, docs/linsolve.md, "Precision of the
-/// stored matrices"): the 2D headline's memory peak fell by 18 %, but with the AMG levels stored
-/// in it too the model 2D Poisson problem took 13 instead of 12 iterations at 16x the unknowns
-/// (the unit test's bound is 12), so it waits until the AMG levels can keep double while the PPE
-/// matrix is single.
-using MatrixValue = Real;
-
-/// Square or rectangular sparse matrix in CSR form. Row r holds columns
-/// cols[offsets[r] .. offsets[r+1]) with values in the same positions. Columns inside a row
-/// need not be sorted, but each column appears at most once per row.
-struct CsrMatrix
+/// Square or rectangular sparse matrix in CSR form with entries stored as Value. Row r holds
+/// columns cols[offsets[r] .. offsets[r+1]) with values in the same positions. Columns inside a
+/// row need not be sorted, but each column appears at most once per row. Every product, sum and
+/// solve reads the stored values into Real (double), whatever Value is.
+template <class Value> struct BasicCsrMatrix
 {
+    using value_type = Value;
     Index rows = 0;
     Index columns = 0;
     std::vector<Index> offsets{0}; ///< size rows + 1
@@ -39,9 +34,61 @@ struct CsrMatrix
     /// 2^31 columns (solve() checks), and the PPE's passes are memory-bound, so 12 bytes per
     /// entry instead of 16 is a quarter less traffic and memory.
     std::vector<ColumnIndex> cols;
-    std::vector<MatrixValue> values;
+    std::vector<Value> values;
 
     Index nonzeros() const { return static_cast<Index>(cols.size()); }
+};
+
+/// Double-precision values: the AMG levels, the tests' model problems, replayed systems.
+using CsrMatrix = BasicCsrMatrix<Real>;
+/// Single-precision values: the PPE matrix by default (case key ppe.matrix_precision). Its
+/// entries are SPH sums of kernel terms, themselves accurate to far less than float's 6e-8;
+/// stored in 4 bytes instead of 8, an entry takes 8 bytes instead of 12, a third less memory
+/// and traffic (docs/linsolve.md, "Precision of the stored matrices").
+using CsrMatrixSingle = BasicCsrMatrix<float>;
+
+/// A read-only reference to a CSR matrix of either precision, for the solvers and the AMG's
+/// finest level, which only read the matrix. Implicit from both matrix types; the matrix must
+/// outlive the reference.
+class CsrMatrixRef
+{
+public:
+    CsrMatrixRef(const CsrMatrix& a) : m_(&a) {}       // implicit by design
+    CsrMatrixRef(const CsrMatrixSingle& a) : m_(&a) {} // implicit by design
+
+    /// f(matrix) on the matrix in its own type (templated code reads the stored values as
+    /// they are, without a copy).
+    template <class F> decltype(auto) visit(F&& f) const
+    {
+        return std::visit([&](const auto* m) -> decltype(auto) { return f(*m); }, m_);
+    }
+    Index rows() const
+    {
+        return visit([](const auto& m) { return m.rows; });
+    }
+    Index columns() const
+    {
+        return visit([](const auto& m) { return m.columns; });
+    }
+    Index nonzeros() const
+    {
+        return visit([](const auto& m) { return m.nonzeros(); });
+    }
+    /// The matrix if its values are double, else nullptr.
+    const CsrMatrix* as_double() const
+    {
+        const auto* p = std::get_if<const CsrMatrix*>(&m_);
+        return p ? *p : nullptr;
+    }
+    /// The matrix if its values are single, else nullptr.
+    const CsrMatrixSingle* as_single() const
+    {
+        const auto* p = std::get_if<const CsrMatrixSingle*>(&m_);
+        return p ? *p : nullptr;
+    }
+
+private:
+    std::variant<const CsrMatrix*, const CsrMatrixSingle*> m_;
 };
 
 /// Time and compulsory memory traffic of sparse-matrix passes (products, smoother sweeps,
@@ -62,14 +109,32 @@ struct MatrixTraffic
 
 /// Bytes a product y = A x must move at least: every stored entry (value and column index)
 /// and the row offsets once, y written once and x read once (perfect reuse of x; the real
-/// traffic is higher, so the bandwidth derived from it is a lower bound).
-double product_bytes(const CsrMatrix& a);
+/// traffic is higher, so the bandwidth derived from it is a lower bound). The templates here
+/// are defined for Value = Real and float (csr_matrix.cpp).
+template <class Value> double product_bytes(const BasicCsrMatrix<Value>& a);
+double product_bytes(CsrMatrixRef a);
 
 /// y = A x (OpenMP over rows).
-void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y);
+template <class Value>
+void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y);
+void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y);
 
 /// y = A x, with its time and product_bytes(a) added to traffic.
-void multiply(const CsrMatrix& a, std::span<const Real> x, std::span<Real> y,
+template <class Value>
+void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
               MatrixTraffic& traffic);
+void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y, MatrixTraffic& traffic);
+
+/// The same matrix with its values converted to To (exact from float to double).
+template <class To, class From> BasicCsrMatrix<To> convert_values(const BasicCsrMatrix<From>& a)
+{
+    BasicCsrMatrix<To> c;
+    c.rows = a.rows;
+    c.columns = a.columns;
+    c.offsets = a.offsets;
+    c.cols = a.cols;
+    c.values.assign(a.values.begin(), a.values.end());
+    return c;
+}
 
 } // namespace isph::linsolve

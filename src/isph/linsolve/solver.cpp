@@ -125,7 +125,8 @@ void check_control(const SolverControl& control)
 }
 
 /// Throws InputError unless A is a well-formed square CSR matrix matching b and x.
-void check_system(const CsrMatrix& a, ConstVector b, ConstVector x)
+template <class Value>
+void check_system(const BasicCsrMatrix<Value>& a, ConstVector b, ConstVector x)
 {
     const auto str = [](auto v) { return std::to_string(v); };
     if (a.columns > std::numeric_limits<ColumnIndex>::max())
@@ -222,10 +223,10 @@ private:
 };
 
 /// r = b - A x
-void residual(const CsrMatrix& a, ConstVector b, ConstVector x, Vector r, MatrixTraffic& traffic)
+void residual(CsrMatrixRef a, ConstVector b, ConstVector x, Vector r, MatrixTraffic& traffic)
 {
     multiply(a, x, r, traffic);
-    for_each_index(a.rows, [&](Index i) { r[i] = b[i] - r[i]; });
+    for_each_index(a.rows(), [&](Index i) { r[i] = b[i] - r[i]; });
 }
 
 /// Jacobi pivot of a row: its diagonal if finite and nonzero, else 1 (that row left unscaled).
@@ -239,12 +240,12 @@ class Preconditioner
 {
 public:
     /// Builds M from A (A already validated by check_system).
-    Preconditioner(PreconditionerKind kind, const CsrMatrix& a) : kind_(kind), n_(a.rows)
+    Preconditioner(PreconditionerKind kind, CsrMatrixRef a) : kind_(kind), n_(a.rows())
     {
         if (kind_ == PreconditionerKind::jacobi)
-            build_jacobi(a);
+            a.visit([&](const auto& m) { build_jacobi(m); });
         else if (kind_ == PreconditionerKind::ilu0)
-            build_ilu0(a);
+            a.visit([&](const auto& m) { build_ilu0(m); });
         else if (kind_ == PreconditionerKind::amg)
             amg_ = std::make_unique<AmgHierarchy>(a);
     }
@@ -252,7 +253,7 @@ public:
     /// M = the caller's AMG hierarchy (kept across solves; it must be built for, or refreshed
     /// to, the matrix being solved).
     explicit Preconditioner(const AmgHierarchy& amg)
-        : kind_(PreconditionerKind::amg), n_(amg.level_operator(0).rows), external_amg_(&amg)
+        : kind_(PreconditionerKind::amg), n_(amg.level_operator(0).rows()), external_amg_(&amg)
     {
     }
 
@@ -295,7 +296,7 @@ public:
     }
 
 private:
-    void build_jacobi(const CsrMatrix& a)
+    template <class Value> void build_jacobi(const BasicCsrMatrix<Value>& a)
     {
         inv_diag_.resize(static_cast<std::size_t>(n_));
         for_each_index(n_,
@@ -315,8 +316,9 @@ private:
     // or no diagonal entry): no throw, row i of the factors is replaced by the Jacobi row, i.e.
     // its L and U off-diagonals are zeroed and u_ii = jacobi_pivot(a_ii), so row i of M = L U
     // is a_ii e_i^T as in Jacobi. For a symmetric A without fallback rows M = L D L^T is
-    // symmetric (ILU(0) = IC(0)), so cg + ilu0 is valid there.
-    void build_ilu0(const CsrMatrix& a)
+    // symmetric (ILU(0) = IC(0)), so cg + ilu0 is valid there. The factors are double whatever
+    // A stores.
+    template <class Value> void build_ilu0(const BasicCsrMatrix<Value>& a)
     {
         const auto n = static_cast<std::size_t>(n_);
         offsets_.assign(n + 1, 0);
@@ -433,7 +435,7 @@ private:
 /// Common state of a Krylov run. r holds b - A x0 on entry; target = tolerance * ||b||.
 struct Krylov
 {
-    const CsrMatrix& a;
+    CsrMatrixRef a;
     ConstVector b;
     Vector x;
     Vector r;
@@ -460,7 +462,7 @@ bool confirm(Krylov& k, bool& non_finite)
 Outcome run_bicgstab(Krylov& k)
 {
     const std::size_t n = k.x.size();
-    const Index rows = k.a.rows;
+    const Index rows = k.a.rows();
     std::vector<Real> r_hat(n), p(n), v(n), p_hat(n), s(n), s_hat(n), t(n);
     Vector r = k.r;
     Vector x = k.x;
@@ -560,7 +562,7 @@ Outcome run_bicgstab(Krylov& k)
 Outcome run_gmres(Krylov& k)
 {
     const std::size_t n = k.x.size();
-    const Index rows = k.a.rows;
+    const Index rows = k.a.rows();
     const int m = gmres_restart;
     const auto mu = static_cast<std::size_t>(m);
     std::vector<std::vector<Real>> v(mu + 1, std::vector<Real>(n));
@@ -661,7 +663,7 @@ Outcome run_gmres(Krylov& k)
 Outcome run_cg(Krylov& k)
 {
     const std::size_t n = k.x.size();
-    const Index rows = k.a.rows;
+    const Index rows = k.a.rows();
     std::vector<Real> z(n), p(n), q(n);
     Vector r = k.r;
     Vector x = k.x;
@@ -726,21 +728,21 @@ namespace
 {
 
 /// The solve, with M built here from A (amg == nullptr) or the caller's AMG hierarchy.
-SolverReport solve_with(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real> x,
                         const SolverControl& control, const AmgHierarchy* amg)
 {
     const Method method = parse_method(control.method);
     const PreconditionerKind kind = parse_preconditioner(control.preconditioner);
     check_control(control);
-    check_system(a, b, x);
-    if (amg && amg->level_operator(0).rows != a.rows)
+    a.visit([&](const auto& m) { check_system(m, b, x); });
+    if (amg && amg->level_operator(0).rows() != a.rows())
         throw InputError("solve: the AMG hierarchy has " +
-                         std::to_string(amg->level_operator(0).rows) + " rows, the matrix " +
-                         std::to_string(a.rows));
+                         std::to_string(amg->level_operator(0).rows()) + " rows, the matrix " +
+                         std::to_string(a.rows()));
 
     SolverReport report;
     const MatrixTraffic traffic_before = amg ? amg->traffic() : MatrixTraffic{};
-    Reducer reducer(a.rows);
+    Reducer reducer(a.rows());
     const Real b_norm = reducer.norm(b);
     if (b_norm == 0)
     {
@@ -795,13 +797,13 @@ SolverReport solve_with(const CsrMatrix& a, std::span<const Real> b, std::span<R
 
 } // namespace
 
-SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+SolverReport solve(CsrMatrixRef a, std::span<const Real> b, std::span<Real> x,
                    const SolverControl& control)
 {
     return solve_with(a, b, x, control, nullptr);
 }
 
-SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+SolverReport solve(CsrMatrixRef a, std::span<const Real> b, std::span<Real> x,
                    const SolverControl& control, const AmgHierarchy& amg)
 {
     return solve_with(a, b, x, control, &amg);

@@ -35,17 +35,17 @@ struct SolverReport
     MatrixTraffic matrix_traffic;
 };
 
-/// Solve A x = b; x holds the initial guess on entry (warm start) and the solution on exit.
-/// Throws isph::InputError for an unknown method/preconditioner name or mismatched sizes;
-/// never throws for non-convergence (the report says so, the caller decides).
-/// If ||b|| == 0 the solution is x = 0, converged in 0 iterations.
-SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+/// Solve A x = b (A of either stored precision); x holds the initial guess on entry (warm start)
+/// and the solution on exit. Throws isph::InputError for an unknown method/preconditioner name or
+/// mismatched sizes; never throws for non-convergence (the report says so, the caller decides). If
+/// ||b|| == 0 the solution is x = 0, converged in 0 iterations.
+SolverReport solve(CsrMatrixRef a, std::span<const Real> b, std::span<Real> x,
                    const SolverControl& control);
 
 /// The same with the caller's AMG hierarchy as the preconditioner (control.preconditioner is
 /// not used): built from A, or from an earlier matrix of the same problem and refreshed to A
 /// (AmgHierarchy::refresh_finest). The set-up time is then the caller's.
-SolverReport solve(const CsrMatrix& a, std::span<const Real> b, std::span<Real> x,
+SolverReport solve(CsrMatrixRef a, std::span<const Real> b, std::span<Real> x,
                    const SolverControl& control, const AmgHierarchy& amg);
 
 } // namespace isph::linsolve

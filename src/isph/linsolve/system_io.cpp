@@ -28,16 +28,20 @@ template <class T> void get(std::ifstream& in, std::vector<T>& v, std::int64_t n
 
 } // namespace
 
-void write_system(const std::string& path, const CsrMatrix& a, const std::vector<Real>& b,
+void write_system(const std::string& path, CsrMatrixRef a, const std::vector<Real>& b,
                   const std::vector<Real>& x0)
 {
     std::ofstream out(path, std::ios::binary);
-    const std::int64_t header[2] = {a.rows, a.nonzeros()};
+    const std::int64_t header[2] = {a.rows(), a.nonzeros()};
     out.write(magic, sizeof magic);
     out.write(reinterpret_cast<const char*>(header), sizeof header);
-    put(out, a.offsets);
-    put(out, a.cols);
-    put(out, a.values);
+    a.visit(
+        [&](const auto& m)
+        {
+            put(out, m.offsets);
+            put(out, m.cols);
+            put(out, std::vector<Real>(m.values.begin(), m.values.end()));
+        });
     put(out, b);
     put(out, x0);
     if (!out)

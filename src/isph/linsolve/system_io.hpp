@@ -18,8 +18,9 @@ struct LinearSystem
 };
 
 /// Writes magic "ISPHSYS1", int64 rows, int64 non-zeros, offsets, cols (int64), values, b, x0
-/// (doubles), native byte order. Throws isph::Error on failure.
-void write_system(const std::string& path, const CsrMatrix& a, const std::vector<Real>& b,
+/// (doubles; single-precision values are widened, exactly), native byte order. Throws
+/// isph::Error on failure.
+void write_system(const std::string& path, CsrMatrixRef a, const std::vector<Real>& b,
                   const std::vector<Real>& x0);
 
 /// Reads what write_system wrote. Throws isph::Error for a missing or malformed file.

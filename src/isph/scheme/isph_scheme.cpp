@@ -523,6 +523,24 @@ template <int Dim> void IsphScheme<Dim>::anchor_free_surface(particles::Particle
 template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim>& ps, Real dt)
 {
     PhaseTimer timer(seconds_[ppe_assembly]);
+    // The parameters fix the precision for the run: the other matrix is never filled.
+    if (parameters_.single_precision_matrix)
+        assemble_ppe_into(matrix_single_, ps, dt);
+    else
+        assemble_ppe_into(matrix_double_, ps, dt);
+}
+
+template <int Dim> linsolve::CsrMatrixRef IsphScheme<Dim>::ppe_matrix() const
+{
+    if (parameters_.single_precision_matrix)
+        return matrix_single_;
+    return matrix_double_;
+}
+
+template <int Dim>
+template <class Matrix>
+void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<Dim>& ps, Real dt)
+{
     const Index nf = ps.n_fluid, n = ps.size();
     anchor_free_surface(ps);
     // Unknowns: fluid particles not on the free surface, wall particles with a wet marker.
@@ -539,9 +557,9 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                                 "32-bit column indices can address; run with more MPI ranks",
                                 m, std::numeric_limits<linsolve::ColumnIndex>::max()));
     // Row sizes (diagonal + unknown neighbours), then fill; rows in unknown order.
-    matrix_.rows = m;
-    matrix_.columns = m;
-    matrix_.offsets.assign(us(m) + 1, 0);
+    matrix.rows = m;
+    matrix.columns = m;
+    matrix.offsets.assign(us(m) + 1, 0);
 #pragma omp parallel for schedule(static) if (n >= linsolve::parallel_min_work)
     for (Index i = 0; i < n; ++i)
     {
@@ -565,12 +583,12 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 count += (j < nf && unknown_[us(j)] >= 0) ? 1 : 0;
             }
         }
-        matrix_.offsets[us(row) + 1] = count;
+        matrix.offsets[us(row) + 1] = count;
     }
     for (Index r = 0; r < m; ++r)
-        matrix_.offsets[us(r) + 1] += matrix_.offsets[us(r)];
-    matrix_.cols.resize(us(matrix_.offsets.back()));
-    matrix_.values.resize(us(matrix_.offsets.back()));
+        matrix.offsets[us(r) + 1] += matrix.offsets[us(r)];
+    matrix.cols.resize(us(matrix.offsets.back()));
+    matrix.values.resize(us(matrix.offsets.back()));
     rhs_.assign(us(m), 0.0);
     const Real rho_0 = parameters_.rho_0;
     const bool flux_neumann = parameters_.wall_flux_neumann;
@@ -581,9 +599,9 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
         const Index row = unknown_[us(i)];
         if (row < 0)
             continue;
-        Index pos = matrix_.offsets[us(row)];
+        Index pos = matrix.offsets[us(row)];
         const Index diag_pos = pos++;
-        matrix_.cols[us(diag_pos)] = row;
+        matrix.cols[us(diag_pos)] = row;
         if (i < nf)
         {
             // Fluid row: -lap(p)_i = -source_i (sign flipped for a positive diagonal).
@@ -638,15 +656,16 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                                                                       ps.density[j], rho_0, f_ij);
                 if (correct)
                     c += (ps.mass[j] / ps.density[j]) * m_i.dot(b_inv * g);
-                // The coefficient as stored (linsolve::MatrixValue); the diagonal sums the
-                // stored ones, so the row still sums to zero up to the diagonal's own rounding.
-                const auto c_stored = static_cast<linsolve::MatrixValue>(c);
+                // The coefficient as stored (single or double, ppe.matrix_precision); the
+                // diagonal sums the stored ones, so the row still sums to zero up to the
+                // diagonal's own rounding.
+                const auto c_stored = static_cast<typename Matrix::value_type>(c);
                 diag -= c_stored;
                 const Index col = unknown_[j];
                 if (col >= 0)
                 {
-                    matrix_.cols[us(pos)] = col;
-                    matrix_.values[us(pos)] = c_stored;
+                    matrix.cols[us(pos)] = col;
+                    matrix.values[us(pos)] = c_stored;
                     ++pos;
                 }
                 // Walls: with the flux form of the Neumann condition the wall particle carries
@@ -658,7 +677,7 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 div_u += sph::divergence_term<Dim>(ps.mass[j] / ps.density[j],
                                                    ps.velocity_star[us(i)], u_j, g);
             }
-            matrix_.values[us(diag_pos)] = static_cast<linsolve::MatrixValue>(diag);
+            matrix.values[us(diag_pos)] = static_cast<typename Matrix::value_type>(diag);
             // Asai et al. 2012: source = (rho_0/dt) div u* + alpha (rho_0 - rho_i)/dt^2.
             const Real alpha = (parameters_.relaxation_full_support_only && surface_neighbor)
                                    ? 0.0
@@ -685,11 +704,11 @@ template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim
                 const Real s_j = marker_weights_[us(w++)];
                 if (unknown_[us(j)] < 0)
                     continue;
-                matrix_.cols[us(pos)] = unknown_[us(j)];
-                matrix_.values[us(pos)] = static_cast<linsolve::MatrixValue>(-s_j);
+                matrix.cols[us(pos)] = unknown_[us(j)];
+                matrix.values[us(pos)] = static_cast<typename Matrix::value_type>(-s_j);
                 ++pos;
             }
-            matrix_.values[us(diag_pos)] = 1.0;
+            matrix.values[us(diag_pos)] = 1.0;
             // Flux form: dp/dn = (rho_0 / dt) (u*_v - u_wall^{n+1}) . n integrated from the marker
             // to the wall particle; at rest (u*_v = g dt) it is the hydrostatic offset below.
             if (flux_neumann)
@@ -714,7 +733,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe(particles::ParticleSet<Dim>& p
     // Warm start from the current pressures.
     auto warm_start = [&]
     {
-        x_.assign(us(matrix_.rows), 0.0);
+        x_.assign(us(ppe_matrix().rows()), 0.0);
         for (Index i = 0; i < n; ++i)
             if (unknown_[us(i)] >= 0)
                 x_[us(unknown_[us(i)])] = ps.pressure[us(i)];
@@ -725,7 +744,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe(particles::ParticleSet<Dim>& p
     if (parameters_.amg_reuse_steps > 1 && parameters_.solver.preconditioner == "amg")
         report = solve_ppe_reusing_amg(ps, warm_start);
     else
-        report = linsolve::solve(matrix_, rhs_, x_, parameters_.solver);
+        report = linsolve::solve(ppe_matrix(), rhs_, x_, parameters_.solver);
     for (Index i = 0; i < n; ++i)
         ps.pressure[us(i)] = unknown_[us(i)] >= 0 ? x_[us(unknown_[us(i)])] : 0.0;
     if (parameters_.clamp_negative_pressure)
@@ -745,7 +764,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
     // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the
     // run's state, so results are thread-count independent; checkpoints are written only where
     // the next solve builds afresh (preconditioner_fresh_next_step), so a restart is exact.
-    const Index n = ps.size(), m = matrix_.rows;
+    const Index n = ps.size(), m = ppe_matrix().rows();
     const auto start = std::chrono::steady_clock::now();
     bool fresh = !amg_ || amg_rebuild_next_;
     if (!fresh)
@@ -762,18 +781,18 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
             unmapped -= amg_old_row_[us(row)] >= 0 ? 1 : 0;
         }
         // More than a tenth of new unknowns (a wave of wetting, bodies removed): rebuild.
-        fresh = 10 * unmapped > m || !amg_->refresh_finest(matrix_, amg_old_row_);
+        fresh = 10 * unmapped > m || !amg_->refresh_finest(ppe_matrix(), amg_old_row_);
     }
     auto build = [&]
     {
         amg_.reset(); // free the old hierarchy before the new one is built
-        amg_ = std::make_unique<linsolve::AmgHierarchy>(matrix_);
+        amg_ = std::make_unique<linsolve::AmgHierarchy>(ppe_matrix());
         amg_age_ = 0;
     };
     if (fresh)
         build();
     double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    auto report = linsolve::solve(matrix_, rhs_, x_, parameters_.solver, *amg_);
+    auto report = linsolve::solve(ppe_matrix(), rhs_, x_, parameters_.solver, *amg_);
     if (!report.converged && !fresh)
     {
         // A kept hierarchy that no longer converges: build it afresh and solve again from the
@@ -783,7 +802,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
         fresh = true;
         setup += std::chrono::duration<double>(std::chrono::steady_clock::now() - retry).count();
         warm_start();
-        auto second = linsolve::solve(matrix_, rhs_, x_, parameters_.solver, *amg_);
+        auto second = linsolve::solve(ppe_matrix(), rhs_, x_, parameters_.solver, *amg_);
         second.iterations += report.iterations;
         second.matrix_traffic += report.matrix_traffic;
         report = second;
@@ -821,7 +840,7 @@ template <int Dim> void IsphScheme<Dim>::dump_ppe()
             last = first;
     if (ppe_solves_ < first || ppe_solves_ > last)
         return;
-    linsolve::write_system(fmt::format("{}/ppe_{}.bin", dir, ppe_solves_), matrix_, rhs_, x_);
+    linsolve::write_system(fmt::format("{}/ppe_{}.bin", dir, ppe_solves_), ppe_matrix(), rhs_, x_);
 }
 
 template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet<Dim>& ps, Real dt)
@@ -1262,7 +1281,7 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     interpolate_markers(ps, true);
     assemble_ppe(ps, dt);
     report.solver = solve_ppe(ps);
-    report.ppe_unknowns = matrix_.rows;
+    report.ppe_unknowns = ppe_matrix().rows();
     report.unanchored_particles = unanchored_count_;
     if (!report.solver.converged)
     {

@@ -86,6 +86,9 @@ template <int Dim> struct SchemeParameters
     Real shifting_coefficient = 2.0; ///< A (dimensionless)
     Real shifting_max = 0.1;         ///< cap on |delta r| per step, in dp
     linsolve::SolverControl solver;
+    /// PPE matrix values stored in single precision (ppe.matrix_precision = "single"); every
+    /// product and sum is still double (docs/linsolve.md, "Precision of the stored matrices").
+    bool single_precision_matrix = true;
     /// AMG hierarchy kept for up to this many PPE solves (1: built every step); a kept one is
     /// refreshed to the new matrix (AmgHierarchy::refresh_finest) and rebuilt early when its
     /// solve took more than amg_reuse_slack iterations above the fresh one's (docs/linsolve.md).
@@ -146,6 +149,10 @@ public:
     void predict_velocity(particles::ParticleSet<Dim>& ps, Real dt);
     void anchor_free_surface(particles::ParticleSet<Dim>& ps);
     void assemble_ppe(particles::ParticleSet<Dim>& ps, Real dt);
+    template <class Matrix>
+    void assemble_ppe_into(Matrix& matrix, particles::ParticleSet<Dim>& ps, Real dt);
+    /// This step's PPE matrix (single or double values, parameters.single_precision_matrix).
+    linsolve::CsrMatrixRef ppe_matrix() const;
     linsolve::SolverReport solve_ppe(particles::ParticleSet<Dim>& ps);
     /// Writes the PPE system about to be solved if ISPH_DUMP_PPE is set (see the definition).
     void dump_ppe();
@@ -254,8 +261,9 @@ private:
     std::vector<Vec<Dim>> collision_du_; ///< per fluid particle, this step's collision change
     Index unanchored_count_ = 0;
     Real max_shift_ = 0;
-    std::vector<Index> unknown_; ///< particle -> PPE unknown, -1 if p is known
-    linsolve::CsrMatrix matrix_;
+    std::vector<Index> unknown_;              ///< particle -> PPE unknown, -1 if p is known
+    linsolve::CsrMatrixSingle matrix_single_; ///< the PPE matrix, single_precision_matrix
+    linsolve::CsrMatrix matrix_double_;       ///< or in double (the other one is empty)
     std::vector<Real> rhs_, x_;
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
     // AMG reuse across steps (parameters_.amg_reuse_steps > 1).

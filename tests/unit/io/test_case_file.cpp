@@ -355,6 +355,7 @@ TEST(CaseFile, DamBreak2D)
     EXPECT_EQ(c.max_iterations, 2000);
     EXPECT_EQ(c.solver, "bicgstab");
     EXPECT_EQ(c.preconditioner, "amg");
+    EXPECT_EQ(c.matrix_precision, "single");
     EXPECT_EQ(c.pressure_gradient, "corrected");
     EXPECT_TRUE(c.wall_free_surface);
     EXPECT_TRUE(c.gradient_reference_density);
@@ -678,6 +679,13 @@ TEST(CaseFileError, OutOfRange)
         expect_located(e, line_of(text, "kernel"), "particles.kernel");
         EXPECT_TRUE(has(e, "\"wendland_c2\" | \"cubic_spline\"")) << e.what();
         EXPECT_TRUE(has(e, "did you mean 'cubic_spline'?")) << e.what();
+    }
+    {
+        const std::string text = replace(dambreak, "relaxation = 0.01",
+                                         "relaxation = 0.01\nmatrix_precision = \"half\"");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "matrix_precision"), "ppe.matrix_precision");
+        EXPECT_TRUE(has(e, "\"single\" | \"double\"")) << e.what();
     }
     {
         const std::string text = replace(dambreak, "max = [0.6, 0.3]", "max = [0.6, 0.0]");
@@ -1054,10 +1062,17 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     EXPECT_EQ(h.find_first_not_of("0123456789abcdef"), std::string::npos);
     EXPECT_EQ(h, fnv1a(isph::io::resolved_case_toml(a)));
     // Pinned: a change here means old checkpoints and summaries no longer match.
-    // Last changed by [measure] force_method (2026-12-17, session 5: the surface-integral force,
-    // with the wall guard and set-up changes of the same commit series); before that by the
-    // scheme defaults of session 4 (corrected gradient, the still-water keys, [collision]).
-    EXPECT_EQ(h, "90c3f02083f8736c");
+    // Last changed by ppe.matrix_precision (session 8: the PPE matrix stored in single precision
+    // by default); before that by [measure] force_method (session 5) and by the scheme defaults
+    // of session 4 (corrected gradient, the still-water keys, [collision]).
+    EXPECT_EQ(h, "19271326de4f5f25");
+    // A case that says matrix_precision = "double" hashes as before the key existed (the
+    // precision of every earlier build), so their checkpoints resume with that key.
+    const CaseConfig precise =
+        parse_case_string(dambreak, "case.toml", {"ppe.matrix_precision=\"double\""});
+    EXPECT_EQ(precise.matrix_precision, "double");
+    EXPECT_EQ(isph::io::case_hash(precise), "90c3f02083f8736c");
+    EXPECT_EQ(isph::io::resolved_case_toml(precise).find("matrix_precision"), std::string::npos);
     EXPECT_EQ(h, isph::io::case_hash(parse_case_string(dambreak, "elsewhere/case.toml")));
     // Spelling a default explicitly does not change the case.
     EXPECT_EQ(h, isph::io::case_hash(

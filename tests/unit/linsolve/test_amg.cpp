@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <vector>
 
@@ -138,6 +139,7 @@ TEST(Amg, Poisson2dWithDirichletRowsMatchesAnalyticSolution)
         const Real error = max_error(x, p.u);
         EXPECT_LE(error, 0.048 * h * h + 1.125 * tolerance * norm(p.b)) << "m = " << m;
         iterations.push_back(r.iterations);
+        std::printf("m %ld it %d res %.3e\n", (long)m, r.iterations, r.final_residual);
         errors.push_back(error);
     }
     EXPECT_GT(errors[0] / errors[1], 3.0 * 3.0); // h / 4: second order gives ~16
@@ -222,7 +224,7 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
     truncated.truncation = 0.1;
     const isph::linsolve::AmgHierarchy h0(a, whole), h1(a, truncated);
     ASSERT_GE(h1.levels(), 2);
-    const CsrMatrix& coarse = h1.level_operator(1);
+    const CsrMatrix& coarse = *h1.level_operator(1).as_double();
     Real worst = 0, scale = 0;
     for (Index i = 0; i < coarse.rows; ++i)
     {
@@ -260,3 +262,60 @@ TEST(Amg, MatrixWithoutOffDiagonalsIsSolvedExactly)
 }
 
 } // namespace
+
+TEST(Amg, DiagonalFirstSmootherGivesTheGeneralPathsBits)
+{
+    // Rows that start with their diagonal are smoothed without the per-entry diagonal test,
+    // each entry kept in the same partial sum: the V-cycle must be bit-identical to the general
+    // path's. Rows of 1 to 9 entries (a random subset of the 8 neighbours on a grid) cover
+    // every remainder of the four-way sums in both sweep directions.
+    const Index n = 90;
+    CsrMatrix a;
+    a.rows = a.columns = n * n;
+    std::uint32_t state = 12345;
+    auto next = [&]
+    {
+        state = state * 1664525u + 1013904223u;
+        return static_cast<Real>(state >> 8) / static_cast<Real>(1u << 24);
+    };
+    for (Index j = 0; j < n; ++j)
+        for (Index i = 0; i < n; ++i)
+        {
+            const Index row = j * n + i;
+            std::vector<std::pair<Index, Real>> off;
+            for (Index dj = -1; dj <= 1; ++dj)
+                for (Index di = -1; di <= 1; ++di)
+                    if ((di != 0 || dj != 0) && i + di >= 0 && i + di < n && j + dj >= 0 &&
+                        j + dj < n && next() < 0.7)
+                        off.emplace_back((j + dj) * n + i + di, -0.5 - next());
+            Real diagonal = 1e-3;
+            for (const auto& e : off)
+                diagonal -= e.second;
+            a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(row));
+            a.values.push_back(diagonal);
+            for (const auto& [c, v] : off)
+            {
+                a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(c));
+                a.values.push_back(v);
+            }
+            a.offsets.push_back(a.nonzeros());
+        }
+    isph::linsolve::AmgOptions general;
+    general.diagonal_first_path = false;
+    const isph::linsolve::AmgHierarchy fast(a), slow(a, general);
+    ASSERT_GE(fast.levels(), 2);
+    std::vector<Real> r(static_cast<std::size_t>(a.rows)), z_fast(r.size()), z_slow(r.size());
+    for (auto& v : r)
+        v = next() - 0.5;
+    fast.apply(r, z_fast);
+    slow.apply(r, z_slow);
+    EXPECT_EQ(z_fast, z_slow);
+    // And through a whole solve (pre- and post-sweeps from non-zero iterates).
+    std::vector<Real> x_fast(r.size(), 0.0), x_slow(r.size(), 0.0);
+    const SolverControl control{"bicgstab", "amg", 1e-10, 200};
+    const auto rf = isph::linsolve::solve(a, r, x_fast, control, fast);
+    const auto rs = isph::linsolve::solve(a, r, x_slow, control, slow);
+    EXPECT_TRUE(rf.converged);
+    EXPECT_EQ(rf.iterations, rs.iterations);
+    EXPECT_EQ(x_fast, x_slow);
+}

@@ -126,7 +126,7 @@ TEST(AmgReuse, RefreshedHierarchySolvesAChangedRenumberedMatrix)
     for (std::size_t node = 0; node < number.size(); ++node)
         old_row[static_cast<std::size_t>(number[node])] = static_cast<Index>(node);
     ASSERT_TRUE(amg.refresh_finest(next.a, old_row));
-    EXPECT_EQ(&amg.level_operator(0), &next.a);
+    EXPECT_EQ(amg.level_operator(0).as_double(), &next.a);
 
     std::vector<Real> x_kept(next.b.size(), 0.0), x_fresh(next.b.size(), 0.0);
     const SolverReport kept = isph::linsolve::solve(next.a, next.b, x_kept, control, amg);
