@@ -268,6 +268,18 @@ public:
             ppe_preconditioner_builds_ += report.solver.preconditioner_fresh ? 1 : 0;
             ppe_iterations_max_ = std::max(ppe_iterations_max_, report.solver.iterations);
             ppe_traffic_ += report.solver.matrix_traffic;
+            if (report.solver.reason == "round_off_floor")
+            {
+                // Accepted on the residual's rounding floor (docs/linsolve.md): said once, counted
+                // in summary.json.
+                if (ppe_floor_solves_++ == 0 && !options_.quiet)
+                    std::fprintf(
+                        stderr,
+                        "\nisph: note: at step %ld the PPE residual (%.3g of ||b||) stayed "
+                        "above ppe.tolerance within its own round-off, and was accepted "
+                        "(ppe.round_off_floor_solves in summary.json counts such solves)\n",
+                        steps_, report.solver.final_residual);
+            }
             check_state(steps_, t_, report);
             if (t_ >= next_series_ - 1e-9 * config_.series_interval || t_ >= end - 1e-12)
             {
@@ -1088,7 +1100,8 @@ private:
         j["ppe"] = {{"mean_iterations", steps > 0 ? double(ppe_iterations_sum_) / steps : 0.0},
                     {"max_iterations", ppe_iterations_max_},
                     {"preconditioner_builds", ppe_preconditioner_builds_},
-                    {"matrix_precision", config_.matrix_precision}};
+                    {"matrix_precision", config_.matrix_precision},
+                    {"round_off_floor_solves", ppe_floor_solves_}};
         nlohmann::json gauges = nlohmann::json::object();
         for (size_t g = 0; g < config_.gauges.size(); ++g)
         {
@@ -1212,6 +1225,8 @@ private:
     std::int64_t ppe_preconditioner_builds_ = 0; ///< PPE solves that built their preconditioner
     int ppe_iterations_max_ = 0;
     linsolve::MatrixTraffic ppe_traffic_; ///< this process's PPE matrix passes (not checkpointed)
+    /// This process's PPE solves accepted on the residual's round-off floor (not checkpointed).
+    std::int64_t ppe_floor_solves_ = 0;
     std::int64_t removed_total_ = 0;
     std::int64_t initial_fluid_ = 0;
     Real initial_mass_ = 0;

@@ -57,6 +57,7 @@ enum class PreconditionerKind
 enum class Reason
 {
     converged,
+    round_off_floor, ///< converged: the true residual is above target but at its rounding floor
     max_iterations,
     breakdown,
     non_finite,
@@ -103,6 +104,8 @@ std::string reason_name(Reason reason)
     {
     case Reason::converged:
         return "converged";
+    case Reason::round_off_floor:
+        return "round_off_floor";
     case Reason::max_iterations:
         return "max_iterations";
     case Reason::breakdown:
@@ -443,17 +446,58 @@ struct Krylov
     Reducer& reducer;
     Real target;
     int max_iterations;
-    MatrixTraffic& traffic; ///< of the Krylov products (the preconditioner keeps its own)
+    MatrixTraffic& traffic;      ///< of the Krylov products (the preconditioner keeps its own)
+    bool at_floor = false;       ///< confirmed on the round-off floor, not on target
+    std::vector<Real> scratch{}; ///< |b| + |A| |x| for the floor (allocated on first use)
 };
 
+/// Round-off floor of the true residual at x: r = b - A x computed in floating point differs
+/// from the exact one by at most gamma_(k+1) (|b| + |A| |x|) componentwise, k the longest row
+/// and gamma_n = n u / (1 - n u), u = 2^-53 (Higham, Accuracy and Stability of Numerical
+/// Algorithms, 2nd ed., section 3.1, eq. 3.4 and section 3.5). A residual below the 2-norm of
+/// that bound cannot be told from zero: x is then the exact solution of a system whose entries
+/// differ from A's by a relative 2.6e-15 (k = 22), far less than the PPE matrix's own storage
+/// rounding. Row by row in a fixed order and a block-wise norm: thread-count independent.
+Real rounding_floor(Krylov& k)
+{
+    return k.a.visit(
+        [&](const auto& a)
+        {
+            k.scratch.resize(static_cast<std::size_t>(a.rows));
+            Index longest = 0;
+            for (Index i = 0; i < a.rows; ++i)
+                longest = std::max(longest, a.offsets[i + 1] - a.offsets[i]);
+            for_each_index(a.rows,
+                           [&](Index i)
+                           {
+                               Real sum = std::abs(k.b[i]);
+                               for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
+                                   sum += std::abs(Real(a.values[p])) * std::abs(k.x[a.cols[p]]);
+                               k.scratch[static_cast<std::size_t>(i)] = sum;
+                           });
+            const Real n_u =
+                static_cast<Real>(longest + 1) * std::numeric_limits<Real>::epsilon() / 2;
+            return n_u / (1 - n_u) * k.reducer.norm(k.scratch);
+        });
+}
+
 /// True residual check once the recursive one says converged: r = b - A x (residual
-/// replacement) and true if ||r|| <= target. Sets non_finite if ||r|| is not finite.
+/// replacement) and true if ||r|| <= target, or if ||r|| is on the round-off floor (sets
+/// at_floor: the recursion has converged and the true residual is rounding, which more
+/// iterations cannot reduce). Sets non_finite if ||r|| is not finite.
 bool confirm(Krylov& k, bool& non_finite)
 {
     residual(k.a, k.b, k.x, k.r, k.traffic);
     const Real norm = k.reducer.norm(k.r);
     non_finite = !std::isfinite(norm);
-    return norm <= k.target;
+    if (norm <= k.target)
+        return true;
+    if (!non_finite && norm <= rounding_floor(k))
+    {
+        k.at_floor = true;
+        return true;
+    }
+    return false;
 }
 
 /// van der Vorst BiCGSTAB, right-preconditioned (A M^-1 u = b, x = M^-1 u): the recursive
@@ -776,6 +820,8 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
         outcome = method == Method::cg      ? run_cg(k)
                   : method == Method::gmres ? run_gmres(k)
                                             : run_bicgstab(k);
+        if (outcome.reason == Reason::converged && k.at_floor)
+            outcome.reason = Reason::round_off_floor;
         MatrixTraffic preconditioner_traffic = m.traffic();
         if (amg) // a kept hierarchy counts all its applies: only this solve's are added
         {
@@ -790,7 +836,8 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
     report.final_residual = reducer.norm(r) / b_norm;
     report.matrix_traffic = traffic;
     report.iterations = outcome.iterations;
-    report.converged = outcome.reason == Reason::converged;
+    report.converged =
+        outcome.reason == Reason::converged || outcome.reason == Reason::round_off_floor;
     report.reason = reason_name(outcome.reason);
     return report;
 }

@@ -27,7 +27,10 @@ struct SolverReport
     Real initial_residual = 0; ///< ||b - A x0|| / ||b||
     Real final_residual = 0;   ///< ||b - A x|| / ||b|| (true residual, recomputed at the end)
     bool converged = false;
-    std::string reason;       ///< "converged", "max_iterations", "breakdown", "non_finite", ...
+    /// "converged", "round_off_floor" (converged: the true residual is above tolerance * ||b||
+    /// but within its own rounding, so more iterations cannot lower it), "max_iterations",
+    /// "breakdown", "non_finite", ...
+    std::string reason;
     double setup_seconds = 0; ///< wall time spent building the preconditioner (part of solve())
     bool preconditioner_fresh = true; ///< false: a kept AMG hierarchy was reused (refreshed)
     /// Sparse-matrix passes of the solve (Krylov products, residuals, preconditioner sweeps):

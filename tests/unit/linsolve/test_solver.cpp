@@ -354,6 +354,46 @@ TEST(Solver, MaxIterationsReportsNotConverged)
     }
 }
 
+TEST(Solver, StopsOnTheRoundOffFloor)
+{
+    // Rows scaled 1e6 against a smooth solution near 1e4 (the PPE's situation at rest): b = A x*
+    // is small against |A| |x*|, and a tolerance of 1e-15 lies below what the true residual can
+    // show. Each method must stop with "round_off_floor" (not run to max_iterations), its
+    // residual within the rounding bound gamma_6 || |b| + |A| |x| || (5-entry rows; Higham 2002,
+    // section 3.5) computed here independently, and its solution within cond(A) times that
+    // residual of x* (cond = cot^2(pi / (2 (n + 1))), the 1.01 for the bound's own rounding).
+    const Index n = 40;
+    CsrMatrix a = poisson_2d(n);
+    for (auto& v : a.values)
+        v *= 1e6;
+    std::vector<Real> exact(static_cast<std::size_t>(a.rows));
+    for (Index i = 0; i < a.rows; ++i)
+        exact[i] = 1e4 * (1 + 0.1 * std::sin(0.05 * static_cast<Real>(i)));
+    const std::vector<Real> b = times(a, exact);
+    const Real cond = std::pow(1.0 / std::tan(std::numbers::pi / (2.0 * (n + 1))), 2);
+    for (const std::string method : {"bicgstab", "cg", "gmres"})
+    {
+        std::vector<Real> x(b.size(), 0.0);
+        const SolverControl control{method, "ilu0", 1e-15, 1000};
+        const SolverReport report = isph::linsolve::solve(a, b, x, control);
+        EXPECT_TRUE(report.converged) << method;
+        EXPECT_EQ(report.reason, "round_off_floor") << method;
+        EXPECT_LT(report.iterations, control.max_iterations) << method;
+        EXPECT_GT(report.final_residual, 1e-15) << method;
+        std::vector<Real> bound(b.size());
+        for (Index r = 0; r < a.rows; ++r)
+        {
+            bound[r] = std::abs(b[r]);
+            for (Index p = a.offsets[r]; p < a.offsets[r + 1]; ++p)
+                bound[r] += std::abs(a.values[p]) * std::abs(x[a.cols[p]]);
+        }
+        const Real u = std::numeric_limits<Real>::epsilon() / 2;
+        const Real floor = 6 * u / (1 - 6 * u) * norm(bound) / norm(b);
+        EXPECT_LE(report.final_residual, floor) << method;
+        EXPECT_LE(relative_error(x, exact), 1.01 * cond * report.final_residual) << method;
+    }
+}
+
 TEST(Solver, BreakdownIsReported)
 {
     // [[0, 1], [1, 0]] with b = e0: p . A p = 0 (cg) and r0 . A r0 = 0 (bicgstab).
