@@ -791,7 +791,8 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
         // Rows whose diagonal is their first entry (the PPE assembles them so): the same sums
         // without the diagonal's test, each entry in the same partial sum as in row(), which
         // adds an exact 0 for the diagonal, so the bits are the same. The test and select per
-        // entry were a fifth of the sweep's time on the 2D PPE (docs/benchmarks.md).
+        // entry cost a sixth of a V-cycle on the PPE in single precision, a tenth in double
+        // (docs/benchmarks.md, session 8).
         auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
         { return values[p] * (own_block(cols[p]) ? xs : old)[cols[p]]; };
         auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA

@@ -455,9 +455,11 @@ struct Krylov
 /// from the exact one by at most gamma_(k+1) (|b| + |A| |x|) componentwise, k the longest row
 /// and gamma_n = n u / (1 - n u), u = 2^-53 (Higham, Accuracy and Stability of Numerical
 /// Algorithms, 2nd ed., section 3.1, eq. 3.4 and section 3.5). A residual below the 2-norm of
-/// that bound cannot be told from zero: x is then the exact solution of a system whose entries
-/// differ from A's by a relative 2.6e-15 (k = 22), far less than the PPE matrix's own storage
-/// rounding. Row by row in a fixed order and a block-wise norm: thread-count independent.
+/// that bound cannot be told from zero. x then has a normwise backward error
+/// ||r|| / (||A|| ||x|| + ||b||) (Higham, theorem 7.1) of at most gamma_(k+1) || |A| || / ||A||:
+/// of the order of 1e-15 for the PPE's 22-entry rows, far below the 6e-8 of the matrix's own
+/// single-precision storage. Row by row in a fixed order and a block-wise norm: thread-count
+/// independent.
 Real rounding_floor(Krylov& k)
 {
     return k.a.visit(

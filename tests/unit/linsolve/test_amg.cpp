@@ -139,7 +139,6 @@ TEST(Amg, Poisson2dWithDirichletRowsMatchesAnalyticSolution)
         const Real error = max_error(x, p.u);
         EXPECT_LE(error, 0.048 * h * h + 1.125 * tolerance * norm(p.b)) << "m = " << m;
         iterations.push_back(r.iterations);
-        std::printf("m %ld it %d res %.3e\n", (long)m, r.iterations, r.final_residual);
         errors.push_back(error);
     }
     EXPECT_GT(errors[0] / errors[1], 3.0 * 3.0); // h / 4: second order gives ~16
