@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -293,7 +294,10 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
         std::vector<Vec<Dim>> x_nb;
         std::vector<Real> psi, s;
         std::vector<Index> slot;
-#pragma omp for schedule(static)
+        // Dynamic: wet markers (the work) cluster in one part of the wall block; a static split
+        // left one thread with most of them (each marker's result is its own, so the bits do
+        // not depend on the schedule).
+#pragma omp for schedule(dynamic, 32)
         for (Index k = 0; k < ps.n_wall; ++k)
         {
             const Vec<Dim>& x_v = ps.marker[us(k)];
@@ -462,62 +466,97 @@ template <int Dim> void IsphScheme<Dim>::anchor_free_surface(particles::Particle
     // particle or a dry wall particle); otherwise its pressure is fixed only up to a constant
     // (walls give Neumann rows) and the solve diverges. Such a group is a small enclosed clump,
     // e.g. a blob pinned in a corner by a splash: its fluid particles are put on the free
-    // surface (p = 0). Union-find over the neighbour graph.
+    // surface (p = 0). Union-find over the neighbour graph, concurrent: roots are linked by
+    // compare-and-swap, always the larger index under the smaller, so no cycle can form, and
+    // finds halve paths with plain atomic stores, which only ever point a node further up its
+    // own tree (Anderson and Woll 1991; Jayanti and Tarjan 2016). The groups, the only result,
+    // do not depend on the thread count or the order of the unions. (Serial, this pass was
+    // 5 % of the main thread's time in the 2D headline case while the other thread waited.)
     const Index nf = ps.n_fluid, n = ps.size();
     std::vector<Index> parent(us(n));
-    for (Index i = 0; i < n; ++i)
-        parent[us(i)] = i;
     auto find = [&](Index a)
     {
-        while (parent[us(a)] != a)
+        while (true)
         {
-            parent[us(a)] = parent[us(parent[us(a)])];
-            a = parent[us(a)];
+            const Index p = std::atomic_ref<Index>(parent[us(a)]).load(std::memory_order_relaxed);
+            if (p == a)
+                return a;
+            const Index gp = std::atomic_ref<Index>(parent[us(p)]).load(std::memory_order_relaxed);
+            if (gp != p)
+                std::atomic_ref<Index>(parent[us(a)]).store(gp, std::memory_order_relaxed);
+            a = gp;
         }
-        return a;
+    };
+    auto unite = [&](Index a, Index b)
+    {
+        while (true)
+        {
+            a = find(a);
+            b = find(b);
+            if (a == b)
+                return;
+            if (a < b)
+                std::swap(a, b);
+            Index expected = a; // link root a under b only if a is still a root
+            if (std::atomic_ref<Index>(parent[us(a)])
+                    .compare_exchange_weak(expected, b, std::memory_order_relaxed))
+                return;
+        }
     };
     auto known = [&](Index j)
     { return j < nf ? ps.free_surface[us(j)] != 0 : wall_known_[us(j - nf)] != 0; };
-    std::vector<std::uint8_t> anchored(us(n), 0);
-    for (Index i = 0; i < nf; ++i)
+    std::vector<std::uint8_t> anchored(us(n), 0), root_anchored(us(n), 0);
+    Index unanchored = 0;
+#pragma omp parallel
     {
-        if (known(i))
-            continue;
-        for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
-             ++a)
+#pragma omp for schedule(static)
+        for (Index i = 0; i < n; ++i)
+            parent[us(i)] = i;
+#pragma omp for schedule(dynamic, 256)
+        for (Index i = 0; i < nf; ++i)
         {
-            const Index j = fluid_neighbors_.indices[us(a)];
-            // Fluid lists are symmetric (i lists j iff j lists i), so each fluid pair is joined
-            // once, from its smaller index; the groups are the same and it halves the finds.
-            if (known(j))
-                anchored[us(i)] = 1;
-            else if (j >= nf || j > i)
-                parent[us(find(i))] = find(j);
+            if (known(i))
+                continue;
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const Index j = fluid_neighbors_.indices[us(a)];
+                // Fluid lists are symmetric (i lists j iff j lists i), so each fluid pair is
+                // joined once, from its smaller index; the groups are the same.
+                if (known(j))
+                    anchored[us(i)] = 1;
+                else if (j >= nf || j > i)
+                    unite(i, j);
+            }
         }
+#pragma omp for schedule(dynamic, 64)
+        for (Index k = 0; k < ps.n_wall; ++k)
+        {
+            if (known(nf + k))
+                continue;
+            for (Index a = marker_neighbors_.offsets[us(k)];
+                 a < marker_neighbors_.offsets[us(k) + 1]; ++a)
+            {
+                const Index j = marker_neighbors_.indices[us(a)];
+                if (j < nf && !known(j))
+                    unite(nf + k, j);
+            }
+        }
+        // The implicit barrier has completed every union: the finds below see final trees.
+#pragma omp for schedule(static)
+        for (Index i = 0; i < n; ++i)
+            if (anchored[us(i)])
+                std::atomic_ref<std::uint8_t>(root_anchored[us(find(i))])
+                    .store(1, std::memory_order_relaxed);
+#pragma omp for schedule(static) reduction(+ : unanchored)
+        for (Index i = 0; i < nf; ++i)
+            if (!known(i) && !root_anchored[us(find(i))])
+            {
+                ps.free_surface[us(i)] = 1;
+                ++unanchored;
+            }
     }
-    for (Index k = 0; k < ps.n_wall; ++k)
-    {
-        if (known(nf + k))
-            continue;
-        for (Index a = marker_neighbors_.offsets[us(k)]; a < marker_neighbors_.offsets[us(k) + 1];
-             ++a)
-        {
-            const Index j = marker_neighbors_.indices[us(a)];
-            if (j < nf && !known(j))
-                parent[us(find(nf + k))] = find(j);
-        }
-    }
-    std::vector<std::uint8_t> root_anchored(us(n), 0);
-    for (Index i = 0; i < n; ++i)
-        if (anchored[us(i)])
-            root_anchored[us(find(i))] = 1;
-    unanchored_count_ = 0;
-    for (Index i = 0; i < nf; ++i)
-        if (!known(i) && !root_anchored[us(find(i))])
-        {
-            ps.free_surface[us(i)] = 1;
-            ++unanchored_count_;
-        }
+    unanchored_count_ = unanchored;
 }
 
 template <int Dim> void IsphScheme<Dim>::assemble_ppe(particles::ParticleSet<Dim>& ps, Real dt)
@@ -560,7 +599,7 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     matrix.rows = m;
     matrix.columns = m;
     matrix.offsets.assign(us(m) + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= linsolve::parallel_min_work)
+#pragma omp parallel for schedule(dynamic, 256) if (n >= linsolve::parallel_min_work)
     for (Index i = 0; i < n; ++i)
     {
         const Index row = unknown_[us(i)];
@@ -593,7 +632,9 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     const Real rho_0 = parameters_.rho_0;
     const bool flux_neumann = parameters_.wall_flux_neumann;
     const bool consistent = parameters_.consistent_laplacian;
-#pragma omp parallel for schedule(static)
+    // Dynamic, as the row counts above: the wall rows, all at the end, and the fluid rows near
+    // the free surface cost more than the others; each row is filled by one thread alone.
+#pragma omp parallel for schedule(dynamic, 256)
     for (Index i = 0; i < n; ++i)
     {
         const Index row = unknown_[us(i)];
@@ -961,7 +1002,7 @@ void IsphScheme<Dim>::add_surface_pressure_loads(const particles::ParticleSet<Di
             std::vector<Index> nb;
             std::vector<Vec<Dim>> x_nb;
             std::vector<Real> psi, s;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 16)
             for (Index e = 0; e < n_elements; ++e)
             {
                 const auto& element = elements[us(e)];
