@@ -725,36 +725,46 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                        });
     else
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
-    const Index* offsets = a.offsets.data();
-    const ColumnIndex* cols = a.cols.data();
-    const auto* values = a.values.data();
-    const Real* inv_diag = l.inv_diag.data();
-    const Real* old = l.old.data();
-    const Real* bs = b.data();
-    Real* xs = x.data();
-#pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work)
+        // Dynamic over the blocks: a block's result does not depend on which thread sweeps it or
+        // when (other blocks are read from old), and the PPE's wall rows, all at the end, are
+        // lighter than its fluid rows, which left a static split 6 % of the time unbalanced.
+#pragma omp parallel for schedule(dynamic, 2) if (a.nonzeros() >= parallel_min_work)
     for (Index k = 0; k < blocks; ++k)
     {
+        // The arrays' addresses are read here, inside the parallel loop: read from the
+        // enclosing frame, GCC reloaded `old` for every entry and branched around the load.
+        const Index* const offsets = a.offsets.data();
+        const ColumnIndex* const cols = a.cols.data();
+        const auto* const values = a.values.data();
+        const Real* const inv_diag = l.inv_diag.data();
+        const Real* const old = l.old.data();
+        const Real* const bs = b.data();
+        Real* const xs = x.data();
         const Index begin = k * smoother_block;
         const auto size = static_cast<std::uint64_t>(std::min(smoother_block, n - begin));
         // Gauss-Seidel makes each row wait for the previous one, so the row's sum is a latency
-        // chain: four partial sums (in a fixed order, so deterministic) shorten it. The choice
-        // between this block's current values and the other blocks' old ones is branch-free
-        // (neighbours fall in or out of the block irregularly). The backward sweep also walks
-        // each row's entries backwards: memory is then read in one descending stream, which
-        // the hardware prefetcher follows (rows descending with entries ascending ran 5x slower
-        // on the 3D PPE).
-        // The four sums are named scalars, not an array indexed by position: an indexed array
-        // stays in memory and chains every entry through a store and a reload (the sweep ran at
-        // 3.7 products' time; docs/benchmarks.md). The source of x_j is chosen by pointer, one
-        // load per entry.
-        auto own_block = [&](Index j) ISPH_INLINE_LAMBDA
-        { return static_cast<std::uint64_t>(j - begin) < size; };
+        // chain: four partial sums (in a fixed order, so deterministic) shorten it. The backward
+        // sweep also walks each row's entries backwards: memory is then read in one descending
+        // stream, which the hardware prefetcher follows (rows descending with entries ascending ran
+        // 5x slower on the 3D PPE). The four sums are named scalars, not an array indexed by
+        // position: an indexed array stays in memory and chains every entry through a store and a
+        // reload (the sweep ran at 3.7 products' time; docs/benchmarks.md). The source of x_j is
+        // chosen by pointer, one load per entry. The choice between this block's current values and
+        // the other blocks' old ones is unpredictable (after a flow has mixed, an eighth of the
+        // entries lie outside the row's block, irregularly): telling the compiler so makes it
+        // select by a conditional move instead of a branch, which mispredicted (docs/benchmarks.md,
+        // session 9).
+        auto source = [&](Index j) ISPH_INLINE_LAMBDA
+        {
+            return __builtin_expect_with_probability(static_cast<std::uint64_t>(j - begin) < size,
+                                                     1, 0.5)
+                       ? xs
+                       : old;
+        };
         auto term = [&](Index i, Index p)
         {
             const Index j = cols[p];
-            const Real* source = own_block(j) ? xs : old;
-            return j == i ? Real(0) : values[p] * source[j];
+            return j == i ? Real(0) : values[p] * source(j)[j];
         };
         auto row = [&](Index i, bool descending)
         {
@@ -794,7 +804,7 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
         // entry cost a sixth of a V-cycle on the PPE in single precision, a tenth in double
         // (docs/benchmarks.md, session 8).
         auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
-        { return values[p] * (own_block(cols[p]) ? xs : old)[cols[p]]; };
+        { return values[p] * source(cols[p])[cols[p]]; };
         auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
         {
             Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
