@@ -4,8 +4,15 @@
 
 #include <omp.h>
 
+#include "isph/core/error.hpp"
+
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
+#include <limits>
+#include <utility>
 
 namespace isph::neighbors
 {
@@ -20,6 +27,32 @@ CellGrid<Dim>::CellGrid(const Vec<Dim>& lo, const Vec<Dim>& hi, Real cell_size)
         dims_[d] = std::max<Index>(1, static_cast<Index>(std::ceil((hi[d] - lo[d]) / cell_size)));
         cell_count_ *= dims_[d];
     }
+    if (cell_count_ > std::numeric_limits<std::int32_t>::max())
+        throw Error(fmt::format("the cell grid has {} cells, more than the {} it can index; "
+                                "the domain is too large for the particle spacing",
+                                cell_count_, std::numeric_limits<std::int32_t>::max()));
+    // Z order: interleave the bits of the cell coordinates (x lowest) and rank the cells by
+    // the interleaved code. The code of a non-power-of-two grid has gaps; the ranks do not.
+    auto code = [&](Index c)
+    {
+        std::uint64_t z = 0;
+        for (int d = 0; d < Dim; ++d)
+        {
+            const auto k = static_cast<std::uint64_t>(c % dims_[d]);
+            c /= dims_[d];
+            for (int bit = 0; bit < 63 / Dim; ++bit)
+                z |= ((k >> bit) & 1u) << (bit * Dim + d);
+        }
+        return z;
+    };
+    std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(
+        static_cast<std::size_t>(cell_count_));
+    for (Index c = 0; c < cell_count_; ++c)
+        keyed[static_cast<std::size_t>(c)] = {code(c), static_cast<std::int32_t>(c)};
+    std::sort(keyed.begin(), keyed.end());
+    z_rank_.resize(static_cast<std::size_t>(cell_count_));
+    for (std::size_t r = 0; r < keyed.size(); ++r)
+        z_rank_[static_cast<std::size_t>(keyed[r].second)] = static_cast<std::int32_t>(r);
 }
 
 template <int Dim> Index CellGrid<Dim>::cell_of(const Vec<Dim>& x) const
@@ -99,7 +132,7 @@ std::vector<Index> CellGrid<Dim>::sort_order(std::span<const Vec<Dim>> points) c
     std::vector<Index> cell(n);
 #pragma omp parallel for schedule(static) if (n >= parallel_min_items)
     for (std::size_t a = 0; a < n; ++a)
-        cell[a] = cell_of(points[a]);
+        cell[a] = z_rank_[static_cast<std::size_t>(cell_of(points[a]))];
     std::vector<Index> start, order;
     stable_counting_sort(cell, cell_count_, start, order);
     return order;

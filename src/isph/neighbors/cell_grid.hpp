@@ -43,9 +43,14 @@ public:
     /// True if x lies inside [lo, hi].
     bool contains(const Vec<Dim>& x) const;
 
-    /// Counting-sort permutation of points[begin, end) by cell: entry a is the offset (from
-    /// begin) of the point that goes to position a. Stable within a cell.
+    /// Counting-sort permutation of points[begin, end) by cell, the cells in Z (Morton) order
+    /// of their coordinates: entry a is the offset (from begin) of the point that goes to
+    /// position a. Stable within a cell. Z order keeps a particle's neighbours near it in
+    /// memory in every direction (the linear x-fastest order puts the row above a whole grid
+    /// row away), which the PPE's block Gauss-Seidel smoother and the caches need.
     std::vector<Index> sort_order(std::span<const Vec<Dim>> points) const;
+    /// Position of linear cell c in the Z order (a permutation of 0 .. cell_count - 1).
+    Index z_rank(Index c) const { return z_rank_[static_cast<std::size_t>(c)]; }
 
     /// Bin all points (each block may already be sorted; the bins are rebuilt from scratch).
     void bin(std::span<const Vec<Dim>> points);
@@ -97,9 +102,10 @@ private:
     Real cell_size_ = 1;
     std::array<Index, 3> dims_{1, 1, 1};
     Index cell_count_ = 1;
-    std::vector<Index> cell_start_;    ///< size cell_count + 1
-    std::vector<Index> binned_;        ///< point indices ordered by cell
-    std::span<const Vec<Dim>> points_; ///< the binned points (not owned)
+    std::vector<std::int32_t> z_rank_{0}; ///< Z-order position of each linear cell
+    std::vector<Index> cell_start_;       ///< size cell_count + 1
+    std::vector<Index> binned_;           ///< point indices ordered by cell
+    std::span<const Vec<Dim>> points_;    ///< the binned points (not owned)
 };
 
 /// Neighbour lists of the query points `queries` among the binned points of `grid` within

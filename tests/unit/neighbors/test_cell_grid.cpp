@@ -58,6 +58,44 @@ TEST(CellGrid, LatticeOnCellEdges)
     expect_equal_to_brute_force<2>(p, 0.1, Vec<2>(0, 0), Vec<2>(0.95, 0.45));
 }
 
+TEST(CellGrid, ZOrderRanksArePermutationAndVisitQuadrantsFirst)
+{
+    // Z order on a grid of 6 x 5 cells (not powers of two): the ranks are a permutation of the
+    // cells, the first four are the 2 x 2 cells at the origin in the order (0,0), (1,0), (0,1),
+    // (1,1), the next four the 2 x 2 cells to their right, and every aligned 4 x 4 quadrant
+    // that lies inside the grid is one contiguous run of 16 ranks.
+    const neighbors::CellGrid<2> grid(Vec<2>(0, 0), Vec<2>(0.6, 0.5), 0.1);
+    ASSERT_EQ(grid.cell_count(), 30);
+    auto cell = [](int ix, int iy) { return static_cast<Index>(iy * 6 + ix); };
+    std::vector<Index> ranks;
+    for (Index c = 0; c < grid.cell_count(); ++c)
+        ranks.push_back(grid.z_rank(c));
+    std::sort(ranks.begin(), ranks.end());
+    for (Index r = 0; r < grid.cell_count(); ++r)
+        EXPECT_EQ(ranks[static_cast<std::size_t>(r)], r);
+    EXPECT_EQ(grid.z_rank(cell(0, 0)), 0);
+    EXPECT_EQ(grid.z_rank(cell(1, 0)), 1);
+    EXPECT_EQ(grid.z_rank(cell(0, 1)), 2);
+    EXPECT_EQ(grid.z_rank(cell(1, 1)), 3);
+    EXPECT_EQ(grid.z_rank(cell(2, 0)), 4);
+    EXPECT_EQ(grid.z_rank(cell(3, 1)), 7);
+    Index lo = grid.cell_count(), hi = -1;
+    for (int iy = 0; iy < 4; ++iy)
+        for (int ix = 0; ix < 4; ++ix)
+        {
+            lo = std::min(lo, grid.z_rank(cell(ix, iy)));
+            hi = std::max(hi, grid.z_rank(cell(ix, iy)));
+        }
+    EXPECT_EQ(lo, 0);
+    EXPECT_EQ(hi, 15);
+    // 3D: the first eight ranks are the 2 x 2 x 2 cells at the origin, x fastest, then y, z.
+    const neighbors::CellGrid<3> grid3(Vec<3>(0, 0, 0), Vec<3>(0.5, 0.3, 0.7), 0.1);
+    for (int iz = 0; iz < 2; ++iz)
+        for (int iy = 0; iy < 2; ++iy)
+            for (int ix = 0; ix < 2; ++ix)
+                EXPECT_EQ(grid3.z_rank((iz * 3 + iy) * 5 + ix), ix + 2 * iy + 4 * iz);
+}
+
 TEST(CellGrid, SortOrderGroupsCellsAndListIsThreadIndependent)
 {
     std::mt19937 rng(7);
@@ -68,7 +106,8 @@ TEST(CellGrid, SortOrderGroupsCellsAndListIsThreadIndependent)
     neighbors::CellGrid<3> grid(Vec<3>(0, 0, 0), Vec<3>(1, 1, 1), 0.1);
     const auto order = grid.sort_order(p);
     for (std::size_t a = 1; a < order.size(); ++a)
-        EXPECT_LE(grid.cell_of(p[order[a - 1]]), grid.cell_of(p[order[a]]));
+        EXPECT_LE(grid.z_rank(grid.cell_of(p[order[a - 1]])),
+                  grid.z_rank(grid.cell_of(p[order[a]])));
     grid.bin(p);
     omp_set_num_threads(1);
     const auto one = neighbors::build_neighbor_list<3>(grid, p, 0.1, 0);
@@ -96,7 +135,8 @@ TEST(CellGrid, LargeSetsSortAndListTheSameOnAnyThreadCount)
     const auto list_one = neighbors::build_neighbor_list<2>(grid_one, p, 0.02, 0);
     for (std::size_t a = 1; a < order_one.size(); ++a)
     {
-        const auto c0 = grid.cell_of(p[order_one[a - 1]]), c1 = grid.cell_of(p[order_one[a]]);
+        const auto c0 = grid.z_rank(grid.cell_of(p[order_one[a - 1]])),
+                   c1 = grid.z_rank(grid.cell_of(p[order_one[a]]));
         ASSERT_TRUE(c0 < c1 || (c0 == c1 && order_one[a - 1] < order_one[a])) << a;
     }
     for (int threads : {2, 3})
