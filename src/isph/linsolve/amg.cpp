@@ -704,26 +704,26 @@ void AmgHierarchy::solve_coarse(ConstVector b, Vector x) const
 }
 
 void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward,
-                          bool zero_guess) const
+                          SweepStart start) const
 {
-    l.a->visit([&](const auto& a) { smooth_with(a, l, b, x, backward, zero_guess); });
+    l.a->visit([&](const auto& a) { smooth_with(a, l, b, x, backward, start); });
 }
 
 template <class Matrix>
 void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, Vector x,
-                               bool backward, bool zero_guess) const
+                               bool backward, SweepStart start) const
 {
     const Index n = a.rows;
     const Index blocks = (n + smoother_block - 1) / smoother_block;
-    const auto start = std::chrono::steady_clock::now();
-    if (zero_guess)
+    const auto clock = std::chrono::steady_clock::now();
+    if (start == SweepStart::zero)
         for_each_index(n,
                        [&](Index i)
                        {
                            x[us(i)] = 0;
                            l.old[us(i)] = 0;
                        });
-    else
+    else if (start == SweepStart::copy_x)
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
         // Dynamic over the blocks: a block's result does not depend on which thread sweeps it or
         // when (other blocks are read from old), and the PPE's wall rows, all at the end, are
@@ -867,10 +867,13 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
             for (Index i = begin; i < end; ++i)
                 row(i, false);
     }
-    // A product's bytes, plus b and 1/a_ii read and the copy of x into old (read + write).
+    // A product's bytes, plus b and 1/a_ii read and the copy of x into old (read + write; with
+    // old_ready the pass that wrote x counted it).
     traffic_.seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    traffic_.bytes += product_bytes(a) + static_cast<double>(n) * 4 * sizeof(Real);
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+    traffic_.bytes += product_bytes(a) + static_cast<double>(n) *
+                                             (start == SweepStart::old_ready ? 2 : 4) *
+                                             sizeof(Real);
 }
 
 void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
@@ -883,22 +886,23 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
             solve_coarse(b, x);
         else
             for (int s = 0; s < fallback_sweeps; ++s)
-                smooth(l, b, x, s % 2 == 1, s == 0);
+                smooth(l, b, x, s % 2 == 1, s == 0 ? SweepStart::zero : SweepStart::copy_x);
         return;
     }
     for (int s = 0; s < options_.pre_sweeps; ++s)
-        smooth(l, b, x, false, s == 0);
+        smooth(l, b, x, false, s == 0 ? SweepStart::zero : SweepStart::copy_x);
     if (options_.pre_sweeps == 0)
         for_each_index(n, [&](Index i) { x[us(i)] = 0; });
-    multiply(*l.a, x, l.res, traffic_);
-    for_each_index(n, [&](Index i) { l.res[us(i)] = b[us(i)] - l.res[us(i)]; });
+    // Fused passes, the same bits as a product followed by a vector loop: res = b - A x, and
+    // x += P e_c together with the post-smoother's copy of x (one pass over x, not three).
+    residual(*l.a, b, x, l.res, traffic_);
     const Level& c = levels_[k + 1];
     multiply(l.r, l.res, c.b, traffic_);
     cycle(k + 1, c.b, c.x);
-    multiply(l.p, c.x, l.res, traffic_);
-    for_each_index(n, [&](Index i) { x[us(i)] += l.res[us(i)]; });
+    multiply_add(l.p, c.x, x, options_.post_sweeps > 0 ? std::span<Real>(l.old) : std::span<Real>(),
+                 traffic_);
     for (int s = 0; s < options_.post_sweeps; ++s)
-        smooth(l, b, x, true, false);
+        smooth(l, b, x, true, s == 0 ? SweepStart::old_ready : SweepStart::copy_x);
 }
 
 void AmgHierarchy::apply(ConstVector r, Vector z) const

@@ -101,11 +101,19 @@ private:
         mutable std::vector<Real> x, b, res, old;
     };
 
+    /// What a sweep starts from: x as it is (copied into old first), x = 0, or x as it is with
+    /// old already holding a copy (written by the pass that last changed x).
+    enum class SweepStart
+    {
+        copy_x,
+        zero,
+        old_ready
+    };
     void smooth(const Level& l, std::span<const Real> b, std::span<Real> x, bool backward,
-                bool zero_guess) const;
+                SweepStart start) const;
     template <class Matrix>
     void smooth_with(const Matrix& a, const Level& l, std::span<const Real> b, std::span<Real> x,
-                     bool backward, bool zero_guess) const;
+                     bool backward, SweepStart start) const;
     void cycle(std::size_t k, std::span<const Real> b, std::span<Real> x) const;
     void factor_coarse(CsrMatrixRef a);
     void solve_coarse(std::span<const Real> b, std::span<Real> x) const;

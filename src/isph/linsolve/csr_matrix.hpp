@@ -114,7 +114,7 @@ struct MatrixTraffic
 template <class Value> double product_bytes(const BasicCsrMatrix<Value>& a);
 double product_bytes(CsrMatrixRef a);
 
-/// y = A x (OpenMP over rows).
+/// y = A x (OpenMP over rows, each thread a contiguous share of about equal entries).
 template <class Value>
 void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y);
 void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y);
@@ -124,6 +124,20 @@ template <class Value>
 void multiply(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
               MatrixTraffic& traffic);
 void multiply(CsrMatrixRef a, std::span<const Real> x, std::span<Real> y, MatrixTraffic& traffic);
+
+/// r = b - A x in one pass (the bits of multiply, then b - y), with its time and bytes added to
+/// traffic.
+template <class Value>
+void residual(const BasicCsrMatrix<Value>& a, std::span<const Real> b, std::span<const Real> x,
+              std::span<Real> r, MatrixTraffic& traffic);
+void residual(CsrMatrixRef a, std::span<const Real> b, std::span<const Real> x, std::span<Real> r,
+              MatrixTraffic& traffic);
+
+/// y += A x in one pass (the bits of multiply into a temporary, then y += it); if `copy` is not
+/// empty, it receives the updated y as well (the smoother's copy of x before a sweep).
+template <class Value>
+void multiply_add(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
+                  std::span<Real> copy, MatrixTraffic& traffic);
 
 /// The same matrix with its values converted to To (exact from float to double).
 template <class To, class From> BasicCsrMatrix<To> convert_values(const BasicCsrMatrix<From>& a)

@@ -225,13 +225,6 @@ private:
     std::vector<Real> partials_;
 };
 
-/// r = b - A x
-void residual(CsrMatrixRef a, ConstVector b, ConstVector x, Vector r, MatrixTraffic& traffic)
-{
-    multiply(a, x, r, traffic);
-    for_each_index(a.rows(), [&](Index i) { r[i] = b[i] - r[i]; });
-}
-
 /// Jacobi pivot of a row: its diagonal if finite and nonzero, else 1 (that row left unscaled).
 Real jacobi_pivot(Real diagonal)
 {

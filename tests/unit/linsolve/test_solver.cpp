@@ -186,6 +186,74 @@ TEST(CsrMultiply, MatchesDenseReferenceOnRandomSparseMatrix)
     }
 }
 
+TEST(CsrMultiply, FusedResidualAndMultiplyAddGiveTheBitsOfProductThenLoopOnAnyThreadCount)
+{
+    // residual() and multiply_add() fuse a product with a vector loop; both must give exactly
+    // the bits of multiply() followed by that loop, and the work-balanced split of the rows
+    // must not depend on the thread count. Rows of 0 to 60 entries, long ones clustered at the
+    // start (an uneven split by rows), in double and single precision.
+    const Index rows = 5003, columns = rows;
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<Real> value(-1.0, 1.0);
+    std::uniform_int_distribution<Index> column(0, columns - 1);
+    CsrMatrix a;
+    a.columns = columns;
+    for (Index r = 0; r < rows; ++r)
+    {
+        std::vector<std::pair<Index, Real>> entries;
+        const Index length = r < rows / 5 ? 60 : (r * 7) % 23;
+        for (Index e = 0; e < length; ++e)
+            entries.emplace_back(column(rng), value(rng));
+        push_row(a, entries);
+    }
+    const auto single = isph::linsolve::convert_values<float>(a);
+    std::vector<Real> x(static_cast<std::size_t>(columns)), b(static_cast<std::size_t>(rows)),
+        y0(static_cast<std::size_t>(rows));
+    for (Real& e : x)
+        e = value(rng);
+    for (Real& e : b)
+        e = value(rng);
+    for (Real& e : y0)
+        e = value(rng);
+    auto check = [&](const auto& m)
+    {
+        omp_set_num_threads(1);
+        std::vector<Real> ax(static_cast<std::size_t>(rows));
+        isph::linsolve::multiply(m, x, ax);
+        for (const int threads : {1, 2, 3})
+        {
+            omp_set_num_threads(threads);
+            isph::linsolve::MatrixTraffic traffic;
+            std::vector<Real> product(static_cast<std::size_t>(rows));
+            isph::linsolve::multiply(m, x, product);
+            EXPECT_EQ(product, ax) << threads;
+            std::vector<Real> r(static_cast<std::size_t>(rows));
+            isph::linsolve::residual(m, b, x, r, traffic);
+            std::vector<Real> y = y0, copy(static_cast<std::size_t>(rows), 7.0), y_plain = y0;
+            isph::linsolve::multiply_add(m, x, y, copy, traffic);
+            isph::linsolve::multiply_add(m, x, y_plain, {}, traffic);
+            for (Index i = 0; i < rows; ++i)
+            {
+                const auto u = static_cast<std::size_t>(i);
+                ASSERT_EQ(r[u], b[u] - ax[u]) << threads << " threads, row " << i;
+                ASSERT_EQ(y[u], y0[u] + ax[u]) << threads << " threads, row " << i;
+                ASSERT_EQ(copy[u], y[u]) << threads << " threads, row " << i;
+                ASSERT_EQ(y_plain[u], y[u]) << threads << " threads, row " << i;
+            }
+            EXPECT_GT(traffic.bytes, 0.0);
+        }
+        std::vector<Real> short_b(static_cast<std::size_t>(rows - 1)),
+            r(static_cast<std::size_t>(rows));
+        isph::linsolve::MatrixTraffic traffic;
+        EXPECT_THROW(isph::linsolve::residual(m, short_b, x, r, traffic), isph::InputError);
+        std::vector<Real> y = y0, short_copy(3);
+        EXPECT_THROW(isph::linsolve::multiply_add(m, x, y, short_copy, traffic), isph::InputError);
+    };
+    check(a);
+    check(single);
+    omp_set_num_threads(2);
+}
+
 TEST(CsrMultiply, SizeMismatchThrows)
 {
     const CsrMatrix a = poisson_2d(3);
