@@ -724,10 +724,12 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                            l.old[us(i)] = 0;
                        });
     else if (start == SweepStart::copy_x)
+    {
         for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
-        // Dynamic over the blocks: a block's result does not depend on which thread sweeps it or
-        // when (other blocks are read from old), and the PPE's wall rows, all at the end, are
-        // lighter than its fluid rows, which left a static split 6 % of the time unbalanced.
+    }
+    // Dynamic over the blocks: a block's result does not depend on which thread sweeps it or
+    // when (other blocks are read from old), and the PPE's wall rows, all at the end, are
+    // lighter than its fluid rows, which left a static split 6 % of the time unbalanced.
 #pragma omp parallel for schedule(dynamic, 2) if (a.nonzeros() >= parallel_min_work)
     for (Index k = 0; k < blocks; ++k)
     {

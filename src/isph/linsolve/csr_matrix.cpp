@@ -17,8 +17,9 @@ namespace
 {
 
 /// Rows [first, last) of this thread's share: contiguous, with about equal work, counting a
-/// row as its entries plus one (the PPE's wall rows, all at the end, are half as long as its
-/// fluid rows, so equal row counts left the first thread a tenth more work).
+/// row as its entries plus one (the PPE's wall rows, all at the end, are about half as long
+/// as its fluid rows: with equal row counts the first thread spent a fifth longer in the
+/// products than the second, in a profile of the 2D flume at dp 0.0025 m).
 std::pair<Index, Index> balanced_rows(const Index* offsets, Index rows, int thread, int threads)
 {
     const Index work = offsets[rows] + rows;
