@@ -4,6 +4,7 @@
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
+#include "scheme_test_support.hpp"
 
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -33,16 +34,6 @@ name = "tank"
 box = { min = [0.0, 0.0], max = [0.6, 0.3] }
 side = "inside"
 )";
-
-scheme::SchemeParameters<2> parameters(const app::Setup<2>& s)
-{
-    scheme::SchemeParameters<2> p;
-    p.dp = 0.01;
-    p.h = 0.013;
-    p.domain_lo = s.domain_lo;
-    p.domain_hi = s.domain_hi;
-    return p;
-}
 
 /// Reference: breadth-first search from every Dirichlet node over the same graph (fluid pairs
 /// from the fluid lists, wall-fluid pairs from the marker lists); unknown fluid never reached
@@ -114,7 +105,8 @@ TEST(Anchor, FullClosedTankIsFreedUnlessOneParticleAnchorsItOnAnyThreadCount)
         {
             omp_set_num_threads(threads);
             auto setup = app::build_setup<2>(config);
-            scheme::IsphScheme<2> scheme(parameters(setup), setup.bodies);
+            scheme::IsphScheme<2> scheme(test::basic_parameters<2>(setup, 0.01, 0.013),
+                                         setup.bodies);
             auto& ps = setup.ps;
             for (auto& m : ps.mass)
                 m = scheme.particle_mass();

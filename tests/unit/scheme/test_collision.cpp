@@ -4,6 +4,7 @@
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
+#include "scheme_test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -36,18 +37,9 @@ struct Fixture
 {
     app::Setup<2> setup;
     scheme::IsphScheme<2> scheme;
-    static scheme::SchemeParameters<2> parameters(const app::Setup<2>& s)
-    {
-        scheme::SchemeParameters<2> p;
-        p.dp = 0.01;
-        p.h = 0.013;
-        p.domain_lo = s.domain_lo;
-        p.domain_hi = s.domain_hi;
-        return p;
-    }
     Fixture()
         : setup(app::build_setup<2>(io::parse_case_string(box, "collision.toml"))),
-          scheme(parameters(setup), setup.bodies)
+          scheme(test::basic_parameters<2>(setup, 0.01, 0.013), setup.bodies)
     {
         for (auto& m : setup.ps.mass)
             m = scheme.particle_mass();
