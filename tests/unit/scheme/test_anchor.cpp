@@ -96,7 +96,7 @@ TEST(Anchor, FullClosedTankIsFreedUnlessOneParticleAnchorsItOnAnyThreadCount)
     // As found: one group without a Dirichlet value, so all its fluid goes on the free surface.
     // With one fluid particle in the middle put on the free surface first, the same group is
     // anchored through it and nothing else changes. Both against the serial reference, on 1, 2
-    // and 3 threads (the unions of 1 800 fluid and 540 wall particles then race).
+    // and 3 threads (the unions of 1 800 fluid and 572 wall particles then race).
     const auto config = io::parse_case_string(full_tank, "anchor.toml");
     for (const bool seeded : {false, true})
     {
