@@ -209,10 +209,13 @@ def git_info(root):
 
 
 def run_env():
-    """Environment of the measured processes: ours, with OMP_WAIT_POLICY if --omp-wait-policy."""
+    """Environment of the measured processes: ours, with OMP_WAIT_POLICY if --omp-wait-policy
+    and GOMP_SPINCOUNT if --omp-spin-count."""
     env = dict(os.environ)
     if OMP_WAIT_POLICY:
         env["OMP_WAIT_POLICY"] = OMP_WAIT_POLICY
+    if GOMP_SPINCOUNT is not None:
+        env["GOMP_SPINCOUNT"] = str(GOMP_SPINCOUNT)
     return env
 
 
@@ -765,7 +768,7 @@ def write_doc(root, res, results_path):
 
 
 def main():
-    global TMP, OMP_WAIT_POLICY
+    global TMP, OMP_WAIT_POLICY, GOMP_SPINCOUNT
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap.add_argument("--isph", default=None, help="binary to benchmark (default ROOT/build/isph)")
@@ -776,6 +779,9 @@ def main():
     ap.add_argument("--omp-wait-policy", choices=["passive", "active"], default=None,
                     help="set OMP_WAIT_POLICY for the runs (default: leave the environment as it is); "
                     "passive helps on a machine shared with other work")
+    ap.add_argument("--omp-spin-count", type=int, default=None, metavar="N",
+                    help="set GOMP_SPINCOUNT=N for the runs (libgomp: an idle thread polls N rounds, "
+                    "then sleeps); scripts/omp-env.sh's 10000 is what the README's commands use")
     ap.add_argument("--note", default="The machine was shared with other work while these runs "
                     "were made (2 cores, other sessions building and testing), so absolute times "
                     "and especially the 2-thread figures are pessimistic and noisy.",
@@ -787,12 +793,17 @@ def main():
     a = ap.parse_args()
     root = os.path.abspath(a.root)
     OMP_WAIT_POLICY = a.omp_wait_policy
+    if a.omp_spin_count is not None and a.omp_spin_count < 0:
+        ap.error(f"--omp-spin-count must be >= 0, got {a.omp_spin_count}")
+    GOMP_SPINCOUNT = a.omp_spin_count
 
     if a.ppe_solvers or a.ppe_render:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import ppe_bench
         if OMP_WAIT_POLICY:
             os.environ["OMP_WAIT_POLICY"] = OMP_WAIT_POLICY
+        if GOMP_SPINCOUNT is not None:
+            os.environ["GOMP_SPINCOUNT"] = str(GOMP_SPINCOUNT)
         return ppe_bench.main(root, quick=a.quick, render_file=a.ppe_render, no_docs=a.no_docs)
 
     if a.render:
@@ -870,6 +881,7 @@ def main():
 
 TMP = "/tmp"
 OMP_WAIT_POLICY = None
+GOMP_SPINCOUNT = None
 
 if __name__ == "__main__":
     sys.exit(main())

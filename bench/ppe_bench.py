@@ -126,7 +126,7 @@ def render(res, rel):
     L = []
     L.append(f"Results file: `{rel}`, written {res['started']} by `bench/run --ppe-solvers`; "
              f"commit `{res['git']}`; {res['threads']} threads, OMP_WAIT_POLICY="
-             f"{res['env'].get('OMP_WAIT_POLICY', 'unset')}; load average {res['loadavg_start']:.2f} at "
+             f"{res['env'].get('OMP_WAIT_POLICY', 'unset')}, GOMP_SPINCOUNT={res['env'].get('GOMP_SPINCOUNT', 'unset')}; load average {res['loadavg_start']:.2f} at "
              f"start, {res['loadavg_end']:.2f} at the end; {res['harness_seconds']:.0f} s in all.")
     L.append("")
     L.append("**In the runs**: PPE iterations per step (BiCGSTAB, relative tolerance 1e-8, warm start "
@@ -208,7 +208,8 @@ def main(root, quick=False, threads=2, render_file=None, no_docs=False):
         write_doc(root, res, os.path.abspath(render_file))
         return 0
     env = dict(os.environ)
-    env.setdefault("OMP_WAIT_POLICY", "passive")
+    if "OMP_WAIT_POLICY" not in env and "GOMP_SPINCOUNT" not in env:
+        env["GOMP_SPINCOUNT"] = "10000"  # scripts/omp-env.sh
     env["OMP_NUM_THREADS"] = str(threads)
     build = os.path.join(root, "build")
     if subprocess.run(["cmake", "--build", build, "--target", "isph", "ppe_solvers", "-j", "2"],
@@ -226,7 +227,7 @@ def main(root, quick=False, threads=2, render_file=None, no_docs=False):
     res = {"schema": 1, "started": datetime.datetime.now().isoformat(timespec="seconds"),
            "git": sh(["git", "rev-parse", "--short", "HEAD"], cwd=root),
            "git_dirty_src": bool(sh(["git", "status", "--porcelain", "--", "src"], cwd=root)),
-           "threads": threads, "env": {k: v for k, v in env.items() if k.startswith("OMP_")},
+           "threads": threads, "env": {k: v for k, v in env.items() if k.startswith(("OMP_", "GOMP_"))},
            "loadavg_start": os.getloadavg()[0], "runs": [], "replays": []}
     for case in (QUICK if quick else FULL):
         case_file = os.path.join(root, case["file"])

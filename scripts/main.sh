@@ -4,9 +4,8 @@
 # Idempotent. ISPH_MAIN_CASE=path/to/case.toml runs another case.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-# Idle OpenMP threads sleep instead of spinning, unless the user chose: on a machine shared
-# with other work, spinning threads made 2-thread runs 4x slower than 1 (docs/benchmarks.md).
-export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
+# Idle OpenMP threads spin briefly, then sleep, unless the user chose (scripts/omp-env.sh).
+source "$root/scripts/omp-env.sh"
 bash "$root/scripts/install-deps.sh"
 bash "$root/scripts/build.sh" "$root/build"
 case_file="${ISPH_MAIN_CASE:-$root/examples/nakao2011/flume_2d.toml}"

@@ -7,8 +7,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/install-deps.sh"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
-# Passive waiting: on a shared 2-core machine spinning OpenMP threads starve the working one.
-export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
+# Idle OpenMP threads spin briefly, then sleep, unless the user chose (scripts/omp-env.sh).
+source "$root/scripts/omp-env.sh"
 bash "$root/scripts/build.sh" "$root/build"
 (cd "$root/build" && ctest --output-on-failure -j 1 --timeout 1500)
 bash "$root/scripts/build.sh" "$root/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DISPH_SANITIZE=ON
