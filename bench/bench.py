@@ -371,6 +371,7 @@ def one_run(root, isph, case, spacing, threads, outdir):
         "ppe_matrix_bytes": timing.get("ppe_matrix_bytes"),
         "ppe_matrix_bandwidth_GB_s": timing.get("ppe_matrix_bandwidth_GB_s"),
     })
+    rec.update(series_accuracy(os.path.join(outdir, "series.csv")))
     ps = steps * fluid
     pst = steps * total
     if ps > 0:
@@ -390,6 +391,25 @@ def one_run(root, isph, case, spacing, threads, outdir):
     if rss and rec["predicted_memory_bytes"]:
         rec["predicted_over_peak"] = rec["predicted_memory_bytes"] / rss
     return rec
+
+
+def series_accuracy(path):
+    """What a faster run may have traded away, read from series.csv: the largest deviation of
+    the fluid volume (sum of m / rho) from its first value, in per cent, and when it occurred.
+    Empty if the file or its columns are missing."""
+    try:
+        with open(path) as f:
+            rows = [line for line in f if not line.startswith("#")]
+        head = rows[0].strip().split(",")
+        it, iv = head.index("time_s"), head.index("fluid_volume_m3")
+        data = [(float(c[it]), float(c[iv])) for c in (r.strip().split(",") for r in rows[1:]) if c and len(c) > iv]
+    except (OSError, ValueError, IndexError):
+        return {}
+    if not data or data[0][1] <= 0:
+        return {}
+    v0 = data[0][1]
+    t_worst, v_worst = max(data, key=lambda tv: abs(tv[1] / v0 - 1))
+    return {"volume_max_deviation_percent": 100 * (v_worst / v0 - 1), "volume_max_deviation_time_s": t_worst}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -560,14 +580,20 @@ def render(res, results_rel):
         L.append(f"Case `{case['case_file']}`, simulated from 0 to {case['end_time_requested_s']} s "
                  "(the issue's reference figures are for 0-1 s, 2 threads).")
         L.append("")
-        L.append("| dp (m) | threads | settings | fluid particles | steps | simulated s | wall s | **wall s per simulated s** |")
-        L.append("|---:|---:|---|---:|---:|---:|---:|---:|")
+        L.append("| dp (m) | threads | settings | fluid particles | steps | simulated s | wall s | **wall s per simulated s** | fluid volume, largest deviation (at t) |")
+        L.append("|---:|---:|---|---:|---:|---:|---:|---:|---:|")
         for h in hl:
             r = next(x for x in runs if x.get("headline") and x["spacing_m"] == h["spacing_m"]
                      and x["threads"] == h["threads"] and x["case"] == h.get("case", x["case"]))
             settings = ", ".join(f"`{kv}`" for kv in h.get("overrides", [])) or "case file"
+            vol = (f"{r['volume_max_deviation_percent']:+.2f} % ({r['volume_max_deviation_time_s']:.2f} s)"
+                   if r.get("volume_max_deviation_percent") is not None else "–")
             L.append(f"| {h['spacing_m']:g} | {h['threads']} | {settings} | {r['particles_fluid']:,} | {h['steps']} | "
-                     f"{h['simulated_time_s']:.3g} | {h['wall_time_s']:.3g} | **{h['wall_s_per_simulated_s']:.3g}** |")
+                     f"{h['simulated_time_s']:.3g} | {h['wall_time_s']:.3g} | **{h['wall_s_per_simulated_s']:.3g}** | {vol} |")
+        L.append("")
+        L.append("The volume column is what a larger step may cost: the fluid volume (sum of m / rho, "
+                 "`fluid_volume_m3` in `series.csv`) drifts further from its start the larger the "
+                 "step (notes below, \"Time step against accuracy\").")
         L.append("")
         comp = [h for h in hl if h["threads"] == 2 and any(abs(h["spacing_m"] - s) < 1e-12 for s in REFERENCES)]
         for h in comp:
