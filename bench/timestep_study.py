@@ -78,7 +78,7 @@ def main():
     if not os.path.exists(REFDATA):
         sys.exit(f"timestep_study: reference data missing: {REFDATA}")
     case = os.path.join(ROOT, "bench", "cases", "dambreak_headline_2d.toml")
-    rows, first_probe = [], None
+    rows, first_probe, build = [], None, None
     for c in cfls:
         out = os.path.join(a.out, f"cfl{c:g}")
         cmd = [a.isph, "run", case, "--out", out, "--threads", str(a.threads), "--quiet",
@@ -94,6 +94,7 @@ def main():
             print(f"cfl {c:g}: exit status {p.returncode}: {row['message']}", flush=True)
             continue
         s = json.load(open(os.path.join(out, "summary.json")))
+        build = build or s.get("build")
         se = read_csv(os.path.join(out, "series.csv"))
         vol = se["fluid_volume_m3"] / se["fluid_volume_m3"][0] - 1
         k = int(np.argmax(np.abs(vol)))
@@ -125,7 +126,9 @@ def main():
                  if "probe_rms_difference_kPa" in row else ""), flush=True)
     if a.json:
         with open(a.json, "w") as f:
-            json.dump({"spacing_m": a.spacing, "threads": a.threads, "overrides": a.set, "runs": rows}, f, indent=1)
+            json.dump({"build": build, "spacing_m": a.spacing, "threads": a.threads,
+                       "omp_environment": {k: v for k, v in os.environ.items() if k.startswith(("OMP_", "GOMP_"))},
+                       "overrides": a.set, "runs": rows}, f, indent=1)
     return 0
 
 
