@@ -4,11 +4,15 @@
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
+# The 2-thread run with its own spin count: summary.json must record it (docs/outputs.md), and
+# how idle threads wait must not change the bits.
 for n in 1 2; do
-  "$isph" run "$src/cases/dambreak_2d.toml" --out "$out/t$n" --quiet --threads "$n" \
+  GOMP_SPINCOUNT=$((1233 + n)) "$isph" run "$src/cases/dambreak_2d.toml" --out "$out/t$n" --quiet --threads "$n" \
     --set case.end_time=0.15 --set output.vtk_interval=0.05 || { echo "FAIL: run with $n threads"; exit 1; }
 done
 fail=0
+grep -q '"GOMP_SPINCOUNT": "1235"' "$out/t2/summary.json" ||
+  { echo "FAIL: summary.json's build.omp_environment does not give GOMP_SPINCOUNT=1235"; fail=1; }
 for f in series.csv gauges.csv probes.csv; do
   cmp -s "$out/t1/$f" "$out/t2/$f" || { echo "FAIL: $f differs between 1 and 2 threads"; fail=1; }
 done

@@ -23,6 +23,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib> // std::getenv
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -1190,11 +1191,16 @@ private:
         timing["per_particle_step_s"] =
             steps > 0 ? wall / (double(steps) * std::max<Index>(1, ps.n_fluid)) : 0.0;
         j["timing"] = timing;
-        j["build"] = {{"version", ISPH_VERSION},
-                      {"git", build::git_describe()},
-                      {"build_type", ISPH_BUILD_TYPE},
-                      {"compiler", ISPH_COMPILER},
-                      {"threads", omp_get_max_threads()}};
+        // How idle OpenMP threads wait changes the wall times by 12 % or more
+        // (docs/running.md, "Threads"): the variables that were set go with the timings.
+        nlohmann::json omp_environment = nlohmann::json::object();
+        for (const char* name : {"OMP_NUM_THREADS", "OMP_WAIT_POLICY", "GOMP_SPINCOUNT",
+                                 "OMP_PROC_BIND", "OMP_PLACES", "OMP_DYNAMIC"})
+            if (const char* value = std::getenv(name))
+                omp_environment[name] = value;
+        j["build"] = {{"version", ISPH_VERSION},          {"git", build::git_describe()},
+                      {"build_type", ISPH_BUILD_TYPE},    {"compiler", ISPH_COMPILER},
+                      {"threads", omp_get_max_threads()}, {"omp_environment", omp_environment}};
         j["case_hash"] = io::case_hash(config_);
         j["derived"] = {{"h_m", scheme_.parameters().h},
                         {"particle_mass_kg", scheme_.particle_mass()},
