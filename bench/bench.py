@@ -593,7 +593,7 @@ def render(res, results_rel):
         L.append("")
         L.append("The volume column is what a larger step may cost: the fluid volume (sum of m / rho, "
                  "`fluid_volume_m3` in `series.csv`) drifts further from its start the larger the "
-                 "step (notes below, \"Time step against accuracy\").")
+                 "step (section \"What each change bought\" below, session 10, \"time step against accuracy\").")
         L.append("")
         comp = [h for h in hl if h["threads"] == 2 and any(abs(h["spacing_m"] - s) < 1e-12 for s in REFERENCES)]
         for h in comp:

@@ -8,8 +8,8 @@ deviation of the fluid volume from its start, the surge front against Martin & M
 the tabulated range up to t = 0.7 s, without and with the best constant time shift <= 0.09 s,
 i.e. Delta T <= 0.4), and the far-wall probe P_bottom (10 ms moving average: its peak and its
 rms difference from the first run's over 0.5-1 s). With --json FILE the rows are also written
-there. Not a test: nothing passes or fails. Its figures are in docs/benchmarks.md ("Time step
-against accuracy").
+there. Not a test: nothing passes or fails. Its figures are in docs/benchmarks.md ("What each
+change bought", session 10, "time step against accuracy").
 
     /usr/bin/python3 bench/timestep_study.py [--isph build/isph] [--cfl 0.2,0.45,0.6,0.8,1.0]
         [--spacing 0.01] [--threads 2] [--out DIR] [--set KEY=VALUE ...] [--json FILE]
@@ -23,6 +23,9 @@ import subprocess
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench import series_accuracy  # noqa: E402  the harness's volume-deviation figure, not a second one
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 REFDATA = os.path.join(os.path.dirname(ROOT), "shared", "refdata", "martin_moyce_1952",
@@ -73,6 +76,10 @@ def main():
         cfls = [float(c) for c in a.cfl.split(",")]
     except ValueError:
         ap.error(f"--cfl: expected comma-separated numbers, got '{a.cfl}'")
+    if a.threads < 1:
+        ap.error(f"--threads must be >= 1, got {a.threads}")
+    if not a.spacing > 0:
+        ap.error(f"--spacing must be > 0 (m), got {a.spacing}")
     if any(not 0 < c <= 1 for c in cfls):
         ap.error(f"--cfl: each value must lie in (0, 1] (the case key time.cfl's range), got {a.cfl}")
     if not os.path.exists(REFDATA):
@@ -96,16 +103,14 @@ def main():
         s = json.load(open(os.path.join(out, "summary.json")))
         build = build or s.get("build")
         se = read_csv(os.path.join(out, "series.csv"))
-        vol = se["fluid_volume_m3"] / se["fluid_volume_m3"][0] - 1
-        k = int(np.argmax(np.abs(vol)))
+        vol = series_accuracy(os.path.join(out, "series.csv"))
         unshifted, best, shift = front_errors(se["time_s"], se["front_x_m"])
         tp, pp = smoothed_probe(os.path.join(out, "probes.csv"))
         kp = int(np.argmax(pp))
         row.update({
             "steps": s["steps"], "wall_time_s": s["wall_time_s"],
             "ppe_mean_iterations": s["ppe"]["mean_iterations"],
-            "volume_max_deviation_percent": 100 * float(vol[k]),
-            "volume_max_deviation_time_s": float(se["time_s"][k]),
+            **vol,
             "front_worst_error_unshifted": unshifted, "front_worst_error_best_shift": best,
             "front_best_shift_s": shift,
             "probe_peak_kPa": float(pp[kp]) / 1000, "probe_peak_time_s": float(tp[kp]),
