@@ -716,158 +716,181 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     const Index n = a.rows;
     const Index blocks = (n + smoother_block - 1) / smoother_block;
     const auto clock = std::chrono::steady_clock::now();
-    if (start == SweepStart::zero)
-        for_each_index(n,
-                       [&](Index i)
-                       {
-                           x[us(i)] = 0;
-                           l.old[us(i)] = 0;
-                       });
-    else if (start == SweepStart::copy_x)
+    // One region: each thread fills and sweeps the same contiguous run of blocks, the rows the
+    // products and residuals give it (balanced_rows: about equal entries, so the PPE's lighter
+    // wall rows at the end do not unbalance the split), rounded to whole blocks. x, old and b of
+    // those rows then stay in the thread's own cache from pass to pass. Blocks handed out
+    // dynamically (as until session 10) moved them between the cores at every sweep: a V-cycle
+    // on the 2D flume's PPE took 17 % longer on 2 threads (docs/benchmarks.md, session 11). A
+    // block's result depends only on the values before the sweep and its own rows, so the bits
+    // do not depend on which thread sweeps it.
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
-        for_each_index(n, [&](Index i) { l.old[us(i)] = x[us(i)]; });
-    }
-    // Dynamic over the blocks: a block's result does not depend on which thread sweeps it or
-    // when (other blocks are read from old), and the PPE's wall rows, all at the end, are
-    // lighter than its fluid rows, which left a static split 6 % of the time unbalanced.
-#pragma omp parallel for schedule(dynamic, 2) if (a.nonzeros() >= parallel_min_work)
-    for (Index k = 0; k < blocks; ++k)
-    {
-        // The arrays' addresses are read here, inside the parallel loop: read from the
-        // enclosing frame, GCC reloaded `old` for every entry and branched around the load.
-        const Index* const offsets = a.offsets.data();
-        const ColumnIndex* const cols = a.cols.data();
-        const auto* const values = a.values.data();
-        const Real* const inv_diag = l.inv_diag.data();
-        const Real* const old = l.old.data();
-        const Real* const bs = b.data();
-        Real* const xs = x.data();
-        const Index begin = k * smoother_block;
-        const auto size = static_cast<std::uint64_t>(std::min(smoother_block, n - begin));
-        // Gauss-Seidel makes each row wait for the previous one, so the row's sum is a latency
-        // chain: four partial sums (in a fixed order, so deterministic) shorten it. The backward
-        // sweep also walks each row's entries backwards: memory is then read in one descending
-        // stream, which the hardware prefetcher follows (rows descending with entries ascending ran
-        // 5x slower on the 3D PPE). The four sums are named scalars, not an array indexed by
-        // position: an indexed array stays in memory and chains every entry through a store and a
-        // reload (the sweep ran at 3.7 products' time; docs/benchmarks.md). The source of x_j is
-        // chosen by pointer, one load per entry. The choice between this block's current values and
-        // the other blocks' old ones is unpredictable (after a flow has mixed, an eighth of the
-        // entries lie outside the row's block, irregularly): telling the compiler so makes it
-        // select by a conditional move instead of a branch, which mispredicted (docs/benchmarks.md,
-        // session 9).
-        auto source = [&](Index j) ISPH_INLINE_LAMBDA
+        const auto [thread, threads] = thread_in_team();
+        auto block_at = [&](int t)
         {
-            return __builtin_expect_with_probability(static_cast<std::uint64_t>(j - begin) < size,
-                                                     1, 0.5)
-                       ? xs
-                       : old;
+            if (t <= 0)
+                return Index(0);
+            if (t >= threads)
+                return blocks;
+            const Index r = balanced_rows(a.offsets.data(), n, t, threads).first;
+            return std::min(blocks, (r + smoother_block / 2) / smoother_block);
         };
-        auto term = [&](Index i, Index p)
-        {
-            const Index j = cols[p];
-            return j == i ? Real(0) : values[p] * source(j)[j];
-        };
-        auto row = [&](Index i, bool descending)
-        {
-            Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
-            const Index first = offsets[i], last = offsets[i + 1];
-            if (descending)
+        const Index first_block = block_at(thread), last_block = block_at(thread + 1);
+        const Index fill_begin = std::min(n, first_block * smoother_block);
+        const Index fill_end = std::min(n, last_block * smoother_block);
+        if (start == SweepStart::zero)
+            for (Index i = fill_begin; i < fill_end; ++i)
             {
-                Index p = last - 1;
-                for (; p - 3 >= first; p -= 4)
-                {
-                    s0 -= term(i, p);
-                    s1 -= term(i, p - 1);
-                    s2 -= term(i, p - 2);
-                    s3 -= term(i, p - 3);
-                }
-                for (; p >= first; --p)
-                    s0 -= term(i, p);
+                x[us(i)] = 0;
+                l.old[us(i)] = 0;
             }
-            else
-            {
-                Index p = first;
-                for (; p + 4 <= last; p += 4)
-                {
-                    s0 -= term(i, p);
-                    s1 -= term(i, p + 1);
-                    s2 -= term(i, p + 2);
-                    s3 -= term(i, p + 3);
-                }
-                for (; p < last; ++p)
-                    s0 -= term(i, p);
-            }
-            xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
-        };
-        // Rows whose diagonal is their first entry (the PPE assembles them so): the same sums
-        // without the diagonal's test, each entry in the same partial sum as in row(), which
-        // adds an exact 0 for the diagonal, so the bits are the same. The test and select per
-        // entry cost a sixth of a V-cycle on the PPE in single precision, a tenth in double
-        // (docs/benchmarks.md, session 8).
-        auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
-        { return values[p] * source(cols[p])[cols[p]]; };
-        auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
+        else if (start == SweepStart::copy_x)
+            for (Index i = fill_begin; i < fill_end; ++i)
+                l.old[us(i)] = x[us(i)];
+        // Every thread reads the other threads' old values: all must be in place.
+        if (start != SweepStart::old_ready)
         {
-            Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
-            const Index first = offsets[i], last = offsets[i + 1];
-            if (descending)
+#pragma omp barrier
+        }
+        for (Index k = first_block; k < last_block; ++k)
+        {
+            // The arrays' addresses are read here, inside the parallel loop: read from the
+            // enclosing frame, GCC reloaded `old` for every entry and branched around the load.
+            const Index* const offsets = a.offsets.data();
+            const ColumnIndex* const cols = a.cols.data();
+            const auto* const values = a.values.data();
+            const Real* const inv_diag = l.inv_diag.data();
+            const Real* const old = l.old.data();
+            const Real* const bs = b.data();
+            Real* const xs = x.data();
+            const Index begin = k * smoother_block;
+            const auto size = static_cast<std::uint64_t>(std::min(smoother_block, n - begin));
+            // Gauss-Seidel makes each row wait for the previous one, so the row's sum is a latency
+            // chain: four partial sums (in a fixed order, so deterministic) shorten it. The
+            // backward sweep also walks each row's entries backwards: memory is then read in one
+            // descending stream, which the hardware prefetcher follows (rows descending with
+            // entries ascending ran 5x slower on the 3D PPE). The four sums are named scalars, not
+            // an array indexed by position: an indexed array stays in memory and chains every entry
+            // through a store and a reload (the sweep ran at 3.7 products' time;
+            // docs/benchmarks.md). The source of x_j is chosen by pointer, one load per entry. The
+            // choice between this block's current values and the other blocks' old ones is
+            // unpredictable (after a flow has mixed, an eighth of the entries lie outside the row's
+            // block, irregularly): telling the compiler so makes it select by a conditional move
+            // instead of a branch, which mispredicted (docs/benchmarks.md, session 9).
+            auto source = [&](Index j) ISPH_INLINE_LAMBDA
             {
-                Index p = last - 1;
-                for (; p - 3 > first; p -= 4)
+                return __builtin_expect_with_probability(
+                           static_cast<std::uint64_t>(j - begin) < size, 1, 0.5)
+                           ? xs
+                           : old;
+            };
+            auto term = [&](Index i, Index p)
+            {
+                const Index j = cols[p];
+                return j == i ? Real(0) : values[p] * source(j)[j];
+            };
+            auto row = [&](Index i, bool descending)
+            {
+                Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
+                const Index first = offsets[i], last = offsets[i + 1];
+                if (descending)
                 {
-                    s0 -= off_diagonal(p);
-                    s1 -= off_diagonal(p - 1);
-                    s2 -= off_diagonal(p - 2);
-                    s3 -= off_diagonal(p - 3);
-                }
-                if (p - 3 == first) // row()'s last group: p, p-1, p-2 and the diagonal
-                {
-                    s0 -= off_diagonal(p);
-                    s1 -= off_diagonal(p - 1);
-                    s2 -= off_diagonal(p - 2);
+                    Index p = last - 1;
+                    for (; p - 3 >= first; p -= 4)
+                    {
+                        s0 -= term(i, p);
+                        s1 -= term(i, p - 1);
+                        s2 -= term(i, p - 2);
+                        s3 -= term(i, p - 3);
+                    }
+                    for (; p >= first; --p)
+                        s0 -= term(i, p);
                 }
                 else
-                    for (; p > first; --p)
-                        s0 -= off_diagonal(p);
-            }
-            else if (last - first >= 4) // row()'s first group: the diagonal, then s1, s2, s3
-            {
-                s1 -= off_diagonal(first + 1);
-                s2 -= off_diagonal(first + 2);
-                s3 -= off_diagonal(first + 3);
-                Index p = first + 4;
-                for (; p + 4 <= last; p += 4)
                 {
-                    s0 -= off_diagonal(p);
-                    s1 -= off_diagonal(p + 1);
-                    s2 -= off_diagonal(p + 2);
-                    s3 -= off_diagonal(p + 3);
+                    Index p = first;
+                    for (; p + 4 <= last; p += 4)
+                    {
+                        s0 -= term(i, p);
+                        s1 -= term(i, p + 1);
+                        s2 -= term(i, p + 2);
+                        s3 -= term(i, p + 3);
+                    }
+                    for (; p < last; ++p)
+                        s0 -= term(i, p);
                 }
-                for (; p < last; ++p)
-                    s0 -= off_diagonal(p);
+                xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
+            };
+            // Rows whose diagonal is their first entry (the PPE assembles them so): the same sums
+            // without the diagonal's test, each entry in the same partial sum as in row(), which
+            // adds an exact 0 for the diagonal, so the bits are the same. The test and select per
+            // entry cost a sixth of a V-cycle on the PPE in single precision, a tenth in double
+            // (docs/benchmarks.md, session 8).
+            auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
+            { return values[p] * source(cols[p])[cols[p]]; };
+            auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
+            {
+                Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
+                const Index first = offsets[i], last = offsets[i + 1];
+                if (descending)
+                {
+                    Index p = last - 1;
+                    for (; p - 3 > first; p -= 4)
+                    {
+                        s0 -= off_diagonal(p);
+                        s1 -= off_diagonal(p - 1);
+                        s2 -= off_diagonal(p - 2);
+                        s3 -= off_diagonal(p - 3);
+                    }
+                    if (p - 3 == first) // row()'s last group: p, p-1, p-2 and the diagonal
+                    {
+                        s0 -= off_diagonal(p);
+                        s1 -= off_diagonal(p - 1);
+                        s2 -= off_diagonal(p - 2);
+                    }
+                    else
+                        for (; p > first; --p)
+                            s0 -= off_diagonal(p);
+                }
+                else if (last - first >= 4) // row()'s first group: the diagonal, then s1, s2, s3
+                {
+                    s1 -= off_diagonal(first + 1);
+                    s2 -= off_diagonal(first + 2);
+                    s3 -= off_diagonal(first + 3);
+                    Index p = first + 4;
+                    for (; p + 4 <= last; p += 4)
+                    {
+                        s0 -= off_diagonal(p);
+                        s1 -= off_diagonal(p + 1);
+                        s2 -= off_diagonal(p + 2);
+                        s3 -= off_diagonal(p + 3);
+                    }
+                    for (; p < last; ++p)
+                        s0 -= off_diagonal(p);
+                }
+                else
+                    for (Index p = first + 1; p < last; ++p)
+                        s0 -= off_diagonal(p);
+                xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
+            };
+            const Index end = begin + static_cast<Index>(size);
+            if (l.diagonal_first)
+            {
+                if (backward)
+                    for (Index i = end - 1; i >= begin; --i)
+                        row_diagonal_first(i, true);
+                else
+                    for (Index i = begin; i < end; ++i)
+                        row_diagonal_first(i, false);
             }
-            else
-                for (Index p = first + 1; p < last; ++p)
-                    s0 -= off_diagonal(p);
-            xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
-        };
-        const Index end = begin + static_cast<Index>(size);
-        if (l.diagonal_first)
-        {
-            if (backward)
+            else if (backward)
                 for (Index i = end - 1; i >= begin; --i)
-                    row_diagonal_first(i, true);
+                    row(i, true);
             else
                 for (Index i = begin; i < end; ++i)
-                    row_diagonal_first(i, false);
+                    row(i, false);
         }
-        else if (backward)
-            for (Index i = end - 1; i >= begin; --i)
-                row(i, true);
-        else
-            for (Index i = begin; i < end; ++i)
-                row(i, false);
     }
     // A product's bytes, plus b and 1/a_ii read and the copy of x into old (read + write; with
     // old_ready the pass that wrote x counted it).

@@ -13,13 +13,6 @@
 namespace isph::linsolve
 {
 
-namespace
-{
-
-/// Rows [first, last) of this thread's share: contiguous, with about equal work, counting a
-/// row as its entries plus one (the PPE's wall rows, all at the end, are about half as long
-/// as its fluid rows: with equal row counts the first thread spent a fifth longer in the
-/// products than the second, in a profile of the 2D flume at dp 0.0025 m).
 std::pair<Index, Index> balanced_rows(const Index* offsets, Index rows, int thread, int threads)
 {
     const Index work = offsets[rows] + rows;
@@ -44,6 +37,9 @@ std::pair<Index, Index> balanced_rows(const Index* offsets, Index rows, int thre
     };
     return {start(thread), start(thread + 1)};
 }
+
+namespace
+{
 
 /// finish(r, (A x)_r) for every row r. Each row is summed by one thread in a fixed order: the
 /// result is thread-count independent. Four partial sums (entries 4k, 4k+1, 4k+2, 4k+3)

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -90,6 +91,14 @@ public:
 private:
     std::variant<const CsrMatrix*, const CsrMatrixSingle*> m_;
 };
+
+/// Rows [first, last) of this thread's share: contiguous, with about equal work, counting a
+/// row as its entries plus one (the PPE's wall rows, all at the end, are about half as long
+/// as its fluid rows: with equal row counts the first thread spent a fifth longer in the
+/// products than the second, in a profile of the 2D flume at dp 0.0025 m).
+/// Fixed by the counts alone (the same split in every pass over the same matrix; amg.cpp's
+/// smoother gives each thread the blocks of its share).
+std::pair<Index, Index> balanced_rows(const Index* offsets, Index rows, int thread, int threads);
 
 /// Time and compulsory memory traffic of sparse-matrix passes (products, smoother sweeps,
 /// triangular solves): bytes over seconds is the achieved bandwidth the benchmark compares with
