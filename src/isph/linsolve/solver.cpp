@@ -15,6 +15,7 @@
 #include "isph/linsolve/amg.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -22,6 +23,10 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace isph::linsolve
 {
@@ -172,56 +177,125 @@ template <class F> void for_each_index(Index n, F&& f)
 
 /// Deterministic dot products: fixed-size blocks summed in parallel into a per-block array,
 /// block partials then added in order on one thread. Same bits for any thread count.
+///
+/// The blocks are shared among the threads as contiguous runs, the rows balanced_rows gives each
+/// thread in the products over `split_offsets` (a matrix's row offsets, the one being solved),
+/// so that a thread's vector passes touch the entries its products and its AMG smoother wrote,
+/// which stay in its own cache (session 11, docs/benchmarks.md). Which thread sums a block does
+/// not change its bits.
 class Reducer
 {
 public:
-    /// Allocates the per-block partials for vectors of n entries.
-    explicit Reducer(Index n)
-        : n_(n), partials_(static_cast<std::size_t>((n + reduction_block - 1) / reduction_block))
+    /// Allocates the per-block partials for vectors of n entries; split_offsets of n + 1
+    /// entries, or empty for equal block counts.
+    explicit Reducer(Index n, std::span<const Index> split_offsets = {})
+        : n_(n), blocks_((n + reduction_block - 1) / reduction_block),
+          split_(split_offsets.size() == static_cast<std::size_t>(n) + 1 ? split_offsets.data()
+                                                                         : nullptr)
     {
+    }
+
+    /// One pass over the vectors: f(i) for every i, in index order within each block, does
+    /// the pass's element-wise updates and returns K terms (std::array<Real, K>); each of the K
+    /// sums is formed exactly as dot() forms it (four partial sums per block, the blocks'
+    /// partials added in order), so a fused pass has the bits of separate ones.
+    template <std::size_t K, class F> std::array<Real, K> sums(F&& f)
+    {
+        partials_.resize(static_cast<std::size_t>(blocks_) * K);
+        Real* const partials = partials_.data();
+        for_blocks(
+            [&](Index k, Index begin, Index end)
+            {
+                std::array<Real, K> s0{}, s1{}, s2{}, s3{};
+                Index i = begin;
+                for (; i + 4 <= end; i += 4)
+                {
+                    const std::array<Real, K> t0 = f(i), t1 = f(i + 1), t2 = f(i + 2),
+                                              t3 = f(i + 3);
+                    for (std::size_t c = 0; c < K; ++c)
+                    {
+                        s0[c] += t0[c];
+                        s1[c] += t1[c];
+                        s2[c] += t2[c];
+                        s3[c] += t3[c];
+                    }
+                }
+                for (; i < end; ++i)
+                {
+                    const std::array<Real, K> t = f(i);
+                    for (std::size_t c = 0; c < K; ++c)
+                        s0[c] += t[c];
+                }
+                for (std::size_t c = 0; c < K; ++c)
+                    partials[static_cast<std::size_t>(k) * K + c] =
+                        (s0[c] + s1[c]) + (s2[c] + s3[c]);
+            });
+        std::array<Real, K> total{};
+        for (Index k = 0; k < blocks_; ++k)
+            for (std::size_t c = 0; c < K; ++c)
+                total[c] += partials[static_cast<std::size_t>(k) * K + c];
+        return total;
+    }
+
+    /// f(i) for every i (an element-wise update), on the same threads' shares as sums().
+    template <class F> void for_each(F&& f)
+    {
+        for_blocks(
+            [&](Index, Index begin, Index end)
+            {
+                for (Index i = begin; i < end; ++i)
+                    f(i);
+            });
     }
 
     /// u . v
     Real dot(ConstVector u, ConstVector v)
     {
-        const Index n = n_;
-        const Index blocks = static_cast<Index>(partials_.size());
         const Real* us = u.data();
         const Real* vs = v.data();
-        Real* partials = partials_.data();
-#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
-        for (Index k = 0; k < blocks; ++k)
-        {
-            const Index begin = k * reduction_block;
-            const Index end = std::min(begin + reduction_block, n);
-            // Four partial sums in a fixed order (one would chain every addition; csr_matrix.cpp).
-            Real s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-            Index i = begin;
-            for (; i + 4 <= end; i += 4)
-            {
-                s0 += us[i] * vs[i];
-                s1 += us[i + 1] * vs[i + 1];
-                s2 += us[i + 2] * vs[i + 2];
-                s3 += us[i + 3] * vs[i + 3];
-            }
-            for (; i < end; ++i)
-                s0 += us[i] * vs[i];
-            partials[k] = (s0 + s1) + (s2 + s3);
-        }
-        Real total = 0;
-        for (const Real partial : partials_)
-            total += partial;
-        return total;
+        return sums<1>([us, vs](Index i) { return std::array<Real, 1>{us[i] * vs[i]}; })[0];
     }
 
     /// ||u||_2
-    Real norm(ConstVector u)
-    {
-        return std::sqrt(dot(u, u));
-    }
+    Real norm(ConstVector u) { return std::sqrt(dot(u, u)); }
 
 private:
+    /// body(k, begin, end) for every block k = [begin, end), each thread a contiguous run.
+    template <class Body> void for_blocks(Body&& body)
+    {
+        const Index n = n_;
+        const Index blocks = blocks_;
+        const Index* const split = split_;
+#pragma omp parallel if (n >= parallel_min_work)
+        {
+#ifdef _OPENMP
+            const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+#else
+            const int thread = 0, threads = 1;
+#endif
+            auto block_at = [&](int t)
+            {
+                if (t <= 0)
+                    return Index(0);
+                if (t >= threads)
+                    return blocks;
+                if (split == nullptr)
+                    return blocks * t / threads;
+                const Index r = balanced_rows(split, n, t, threads).first;
+                return std::min(blocks, (r + reduction_block / 2) / reduction_block);
+            };
+            const Index last = block_at(thread + 1);
+            for (Index k = block_at(thread); k < last; ++k)
+            {
+                const Index begin = k * reduction_block;
+                body(k, begin, std::min(begin + reduction_block, n));
+            }
+        }
+    }
+
     Index n_;
+    Index blocks_;
+    const Index* split_;
     std::vector<Real> partials_;
 };
 
@@ -501,51 +575,61 @@ bool confirm(Krylov& k, bool& non_finite)
 Outcome run_bicgstab(Krylov& k)
 {
     const std::size_t n = k.x.size();
-    const Index rows = k.a.rows();
     std::vector<Real> r_hat(n), p(n), v(n), p_hat(n), s(n), s_hat(n), t(n);
     Vector r = k.r;
     Vector x = k.x;
+    Reducer& red = k.reducer;
     Real rho_old = 1;
     Real alpha = 1;
     Real omega = 1;
+    // r_hat . r of the next iteration, formed in the pass that updates r (NaN: not formed).
+    Real rho_next = std::numeric_limits<Real>::quiet_NaN();
     bool restart = true;
     bool non_finite = false;
 
+    // The vector passes are fused where one reads what the one before wrote (s and ||s||; t . t
+    // and t . s; x, r, ||r|| and the next r_hat . r): fewer passes over the vectors and fewer
+    // parallel regions, each sum formed as a separate dot() forms it, so the bits are those of
+    // the unfused method (session 11).
     for (int it = 1; it <= k.max_iterations; ++it)
     {
         if (restart)
             std::copy(r.begin(), r.end(), r_hat.begin());
-        const Real rho = k.reducer.dot(r_hat, r);
+        const Real rho = restart || std::isnan(rho_next) ? red.dot(r_hat, r) : rho_next;
         if (!std::isfinite(rho))
             return {it - 1, Reason::non_finite};
         if (rho == 0)
             return {it - 1, Reason::breakdown};
         if (restart)
         {
-            for_each_index(rows, [&](Index i) { p[i] = r[i]; });
+            red.for_each([&](Index i) { p[i] = r[i]; });
             restart = false;
         }
         else
         {
             const Real beta = (rho / rho_old) * (alpha / omega);
-            for_each_index(rows, [&](Index i) { p[i] = r[i] + beta * (p[i] - omega * v[i]); });
+            red.for_each([&](Index i) { p[i] = r[i] + beta * (p[i] - omega * v[i]); });
         }
         k.m.apply(p, p_hat);
         multiply(k.a, p_hat, v, k.traffic);
-        const Real r_hat_v = k.reducer.dot(r_hat, v);
+        const Real r_hat_v = red.dot(r_hat, v);
         if (!std::isfinite(r_hat_v))
             return {it - 1, Reason::non_finite};
         if (r_hat_v == 0)
             return {it - 1, Reason::breakdown};
         alpha = rho / r_hat_v;
-        for_each_index(rows, [&](Index i) { s[i] = r[i] - alpha * v[i]; });
-        const Real s_norm = k.reducer.norm(s);
+        const Real s_norm = std::sqrt(red.sums<1>(
+            [&](Index i)
+            {
+                s[i] = r[i] - alpha * v[i];
+                return std::array<Real, 1>{s[i] * s[i]};
+            })[0]);
         if (!std::isfinite(s_norm))
             return {it - 1, Reason::non_finite};
         if (s_norm <= k.target)
         {
             // Converged at the half step: x += alpha p_hat.
-            for_each_index(rows, [&](Index i) { x[i] += alpha * p_hat[i]; });
+            red.for_each([&](Index i) { x[i] += alpha * p_hat[i]; });
             if (confirm(k, non_finite))
                 return {it, Reason::converged};
             if (non_finite)
@@ -555,25 +639,29 @@ Outcome run_bicgstab(Krylov& k)
         }
         k.m.apply(s, s_hat);
         multiply(k.a, s_hat, t, k.traffic);
-        const Real t_t = k.reducer.dot(t, t);
-        const Real t_s = k.reducer.dot(t, s);
+        const auto [t_t, t_s] = red.sums<2>(
+            [&](Index i) {
+                return std::array<Real, 2>{t[i] * t[i], t[i] * s[i]};
+            });
         if (!std::isfinite(t_t) || !std::isfinite(t_s))
             return {it - 1, Reason::non_finite};
         if (t_t == 0)
         {
             // Keep the half-step progress before giving up.
-            for_each_index(rows, [&](Index i) { x[i] += alpha * p_hat[i]; });
+            red.for_each([&](Index i) { x[i] += alpha * p_hat[i]; });
             std::copy(s.begin(), s.end(), r.begin());
             return {it, Reason::breakdown};
         }
         omega = t_s / t_t;
-        for_each_index(rows,
-                       [&](Index i)
-                       {
-                           x[i] += alpha * p_hat[i] + omega * s_hat[i];
-                           r[i] = s[i] - omega * t[i];
-                       });
-        const Real r_norm = k.reducer.norm(r);
+        const auto [r_r, r_hat_r] = red.sums<2>(
+            [&](Index i)
+            {
+                x[i] += alpha * p_hat[i] + omega * s_hat[i];
+                r[i] = s[i] - omega * t[i];
+                return std::array<Real, 2>{r[i] * r[i], r_hat[i] * r[i]};
+            });
+        const Real r_norm = std::sqrt(r_r);
+        rho_next = r_hat_r;
         if (!std::isfinite(r_norm))
             return {it, Reason::non_finite};
         if (r_norm <= k.target)
@@ -781,7 +869,8 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
 
     SolverReport report;
     const MatrixTraffic traffic_before = amg ? amg->traffic() : MatrixTraffic{};
-    Reducer reducer(a.rows());
+    Reducer reducer(a.rows(),
+                    a.visit([](const auto& m) { return std::span<const Index>(m.offsets); }));
     const Real b_norm = reducer.norm(b);
     if (b_norm == 0)
     {
