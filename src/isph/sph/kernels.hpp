@@ -20,7 +20,7 @@ enum class KernelType
 template <int Dim> class Kernel
 {
 public:
-    Kernel(KernelType type, Real h) : type_(type), h_(h)
+    Kernel(KernelType type, Real h) : type_(type), h_(h), inv_h_(1.0 / h)
     {
         const Real pi = std::numbers::pi;
         if (type == KernelType::wendland_c2)
@@ -37,7 +37,7 @@ public:
     /// W(r).
     Real value(Real r) const
     {
-        const Real q = r / h_;
+        const Real q = r * inv_h_;
         if (q >= 2.0)
             return 0.0;
         if (type_ == KernelType::wendland_c2)
@@ -56,19 +56,39 @@ public:
     /// dW/dr (<= 0).
     Real derivative(Real r) const
     {
-        const Real q = r / h_;
+        const Real q = r * inv_h_;
         if (q >= 2.0)
             return 0.0;
         if (type_ == KernelType::wendland_c2)
         {
             // dW/dq = -5 q (1 - q/2)^3
             const Real t = 1.0 - 0.5 * q;
-            return norm_ * (-5.0 * q * t * t * t) / h_;
+            return norm_ * (-5.0 * q * t * t * t) * inv_h_;
         }
         if (q < 1.0)
-            return norm_ * (-3.0 * q + 2.25 * q * q) / h_;
+            return norm_ * (-3.0 * q + 2.25 * q * q) * inv_h_;
         const Real t = 2.0 - q;
-        return norm_ * (-0.75 * t * t) / h_;
+        return norm_ * (-0.75 * t * t) * inv_h_;
+    }
+
+    /// (dW/dr) / r, the factor of the gradient (finite at r -> 0 for both kernels). Written
+    /// without dividing by r where the kernel allows it: the pair loops evaluate it for every
+    /// neighbour, and three divisions per pair were a measurable share of them (session 11).
+    Real derivative_over_r(Real r) const
+    {
+        const Real q = r * inv_h_;
+        if (q >= 2.0)
+            return 0.0;
+        if (type_ == KernelType::wendland_c2)
+        {
+            // (dW/dq) / (h r) = -5 (1 - q/2)^3 / h^2
+            const Real t = 1.0 - 0.5 * q;
+            return norm_ * (-5.0 * t * t * t) * inv_h_ * inv_h_;
+        }
+        if (q < 1.0)
+            return norm_ * (-3.0 + 2.25 * q) * inv_h_ * inv_h_;
+        const Real t = 2.0 - q;
+        return norm_ * (-0.75 * t * t) * inv_h_ / r;
     }
 
     /// grad_i W_ij = dW/dr * r_ij / |r_ij|, with r_ij = x_i - x_j (zero at r = 0).
@@ -76,12 +96,13 @@ public:
     {
         if (r <= 0.0)
             return Vec<Dim>::Zero();
-        return (derivative(r) / r) * r_ij;
+        return derivative_over_r(r) * r_ij;
     }
 
 private:
     KernelType type_;
     Real h_;
+    Real inv_h_; ///< 1 / h: the pair loops multiply by it rather than divide
     Real norm_ = 0;
 };
 
