@@ -20,6 +20,11 @@ find_package(OpenMP REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# isph never reads errno after a math call: without this GCC keeps a branch and a library call
+# beside every inlined sqrt (for a negative argument) and cannot drop an unused one, as in the
+# neighbour search's candidate loop. It does not change any computed value (sqrt is correctly
+# rounded either way; docs/benchmarks.md, session 11).
+add_compile_options(-fno-math-errno)
 if(ISPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
