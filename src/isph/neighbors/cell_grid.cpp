@@ -201,22 +201,24 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
         const size_t own_size = share[static_cast<size_t>(t) + 1] - share[static_cast<size_t>(t)];
         size_t count = 0;
         BlockBuffer<std::int32_t> overflow;
+        std::vector<std::int32_t> found; // one query's neighbours (collect_near sizes it)
         for (Index q = begin; q < end; ++q)
         {
             const Index self = skip_self_offset >= 0 ? q + skip_self_offset : -1;
-            const size_t before = count;
-            grid.for_each_near(queries[static_cast<size_t>(q)], radius,
-                               [&](Index j, const Vec<Dim>&, Real)
-                               {
-                                   if (j == self)
-                                       return;
-                                   if (count < own_size)
-                                       own[count] = static_cast<std::int32_t>(j);
-                                   else
-                                       overflow.push_back(static_cast<std::int32_t>(j));
-                                   ++count;
-                               });
-            list.offsets[static_cast<size_t>(q) + 1] = static_cast<Index>(count - before);
+            const Index k = grid.collect_near(queries[static_cast<size_t>(q)], radius, self, found);
+            const auto ku = static_cast<size_t>(k);
+            if (count + ku <= own_size)
+                std::copy(found.begin(), found.begin() + k, own + count);
+            else
+                for (size_t e = 0; e < ku; ++e)
+                {
+                    if (count + e < own_size)
+                        own[count + e] = found[e];
+                    else
+                        overflow.push_back(found[e]);
+                }
+            count += ku;
+            list.offsets[static_cast<size_t>(q) + 1] = k;
         }
         chunk_base[static_cast<size_t>(t) + 1] = static_cast<Index>(count);
         if (overflow.size() > 0)

@@ -90,6 +90,62 @@ public:
         }
     }
 
+    /// Appends to `out` every binned point j != skip with |x - x_j| < radius (radius <= cell
+    /// size), in the order for_each_near visits them, and returns how many. The list builder's
+    /// fast path: every candidate is written and the count advanced by the test's outcome, with
+    /// no branch on it (a third of the candidates pass, irregularly, and the branch of
+    /// for_each_near mispredicted at that rate; docs/benchmarks.md, session 11). `out` grows
+    /// to hold all candidates of the 3^Dim cells before the loop.
+    Index collect_near(const Vec<Dim>& x, Real radius, Index skip,
+                       std::vector<std::int32_t>& out) const
+    {
+        std::array<Index, 3> c{0, 0, 0};
+        for (int d = 0; d < Dim; ++d)
+            c[d] = clamp_coordinate(x[d], d);
+        const Real r2max = radius * radius;
+        // The runs of binned points of the (up to) 3^(Dim-1) rows of cells around x.
+        std::array<Index, 9> run_begin{}, run_end{};
+        int runs = 0;
+        Index bound = 0;
+        const Index zlo = Dim == 3 ? c[2] - 1 : 0, zhi = Dim == 3 ? c[2] + 1 : 0;
+        for (Index cz = zlo; cz <= zhi; ++cz)
+        {
+            if (Dim == 3 && (cz < 0 || cz >= dims_[2]))
+                continue;
+            for (Index cy = c[1] - 1; cy <= c[1] + 1; ++cy)
+            {
+                if (cy < 0 || cy >= dims_[1])
+                    continue;
+                const Index x0 = std::max<Index>(c[0] - 1, 0);
+                const Index x1 = std::min<Index>(c[0] + 1, dims_[0] - 1);
+                const Index row = (cz * dims_[1] + cy) * dims_[0];
+                run_begin[static_cast<std::size_t>(runs)] =
+                    cell_start_[static_cast<std::size_t>(row + x0)];
+                run_end[static_cast<std::size_t>(runs)] =
+                    cell_start_[static_cast<std::size_t>(row + x1 + 1)];
+                bound += run_end[static_cast<std::size_t>(runs)] -
+                         run_begin[static_cast<std::size_t>(runs)];
+                ++runs;
+            }
+        }
+        if (out.size() < static_cast<std::size_t>(bound))
+            out.resize(static_cast<std::size_t>(bound));
+        std::int32_t* const dst = out.data();
+        const Index* const binned = binned_.data();
+        const Vec<Dim>* const points = points_.data();
+        Index count = 0;
+        for (int k = 0; k < runs; ++k)
+            for (Index a = run_begin[static_cast<std::size_t>(k)];
+                 a < run_end[static_cast<std::size_t>(k)]; ++a)
+            {
+                const Index j = binned[a];
+                const Real r2 = (x - points[j]).squaredNorm();
+                dst[count] = static_cast<std::int32_t>(j);
+                count += static_cast<Index>((r2 < r2max) & (j != skip));
+            }
+        return count;
+    }
+
 private:
     Index clamp_coordinate(Real v, int d) const
     {
