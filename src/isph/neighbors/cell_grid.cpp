@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <utility>
 
 namespace isph::neighbors
@@ -84,38 +85,61 @@ constexpr std::size_t parallel_min_items = 16384;
 /// histograms are laid out key-major, thread-minor: the result is the serial one for any
 /// thread count. Hand-written rather than std::stable_sort: O(N + keys), and the bucket starts
 /// are the cell list itself.
-void stable_counting_sort(std::span<const Index> key, Index key_count, std::vector<Index>& start,
+void stable_counting_sort(std::span<const Index> key, Index key_count, std::vector<Index>* start,
                           std::vector<Index>& order)
 {
+    // All four passes are parallel: the histograms are zeroed by their own threads and the
+    // exclusive scan over (key, thread) runs in contiguous key ranges, one per thread, offset by
+    // the ranges' totals. A serial scan over every cell was most of the neighbour phase's
+    // serial time where the grid has far more cells than particles (the flume's long, mostly
+    // dry domain: 2 threads ran the phase only 1.16x faster than 1; docs/benchmarks.md,
+    // session 11). The positions are those of the serial sort.
     const std::size_t n = key.size(), keys = static_cast<std::size_t>(key_count);
-    start.assign(keys + 1, 0);
+    if (start)
+        start->resize(keys + 1);
     order.resize(n);
-    const int threads = n < parallel_min_items ? 1 : omp_get_max_threads();
-    std::vector<Index> count(keys * static_cast<std::size_t>(threads), 0);
+    const int threads = std::max(n, keys) < parallel_min_items ? 1 : omp_get_max_threads();
+    // Not value-initialised: each thread zeroes its own histogram.
+    const auto count =
+        std::make_unique_for_overwrite<Index[]>(keys * static_cast<std::size_t>(threads));
+    std::vector<Index> range_base(static_cast<std::size_t>(threads) + 1, 0);
+    Index* const starts = start ? start->data() : nullptr;
 #pragma omp parallel num_threads(threads)
     {
         const auto t = static_cast<std::size_t>(omp_get_thread_num());
         const auto nt = static_cast<std::size_t>(omp_get_num_threads());
         const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
-        Index* mine = count.data() + t * keys;
+        Index* const mine = count.get() + t * keys;
+        std::fill(mine, mine + keys, Index(0));
         for (std::size_t a = begin; a < end; ++a)
             ++mine[static_cast<std::size_t>(key[a])];
 #pragma omp barrier
+        // This thread's keys [k0, k1): their items over all threads, then their offsets.
+        const std::size_t k0 = keys * t / nt, k1 = keys * (t + 1) / nt;
+        Index total = 0;
+        for (std::size_t c = k0; c < k1; ++c)
+            for (std::size_t u = 0; u < nt; ++u)
+                total += count[u * keys + c];
+        range_base[t + 1] = total;
+#pragma omp barrier
 #pragma omp single
+        for (std::size_t u = 1; u <= nt; ++u)
+            range_base[u] += range_base[u - 1];
+        Index run = range_base[t];
+        for (std::size_t c = k0; c < k1; ++c)
         {
-            Index run = 0;
-            for (std::size_t c = 0; c < keys; ++c)
+            if (starts)
+                starts[c] = run;
+            for (std::size_t u = 0; u < nt; ++u)
             {
-                start[c] = run;
-                for (std::size_t u = 0; u < nt; ++u)
-                {
-                    const Index items = count[u * keys + c];
-                    count[u * keys + c] = run;
-                    run += items;
-                }
+                const Index items = count[u * keys + c];
+                count[u * keys + c] = run;
+                run += items;
             }
-            start[keys] = run;
         }
+        if (starts && t + 1 == nt)
+            starts[keys] = run;
+#pragma omp barrier
         for (std::size_t a = begin; a < end; ++a)
             order[static_cast<std::size_t>(mine[static_cast<std::size_t>(key[a])]++)] =
                 static_cast<Index>(a);
@@ -129,12 +153,12 @@ std::vector<Index> CellGrid<Dim>::sort_order(std::span<const Vec<Dim>> points) c
 {
     // Counting sort: stable, O(N + cells); keeps memory order = space order.
     const auto n = points.size();
-    std::vector<Index> cell(n);
+    const auto cell = std::make_unique_for_overwrite<Index[]>(n); // every entry written below
 #pragma omp parallel for schedule(static) if (n >= parallel_min_items)
     for (std::size_t a = 0; a < n; ++a)
         cell[a] = z_rank_[static_cast<std::size_t>(cell_of(points[a]))];
-    std::vector<Index> start, order;
-    stable_counting_sort(cell, cell_count_, start, order);
+    std::vector<Index> order;
+    stable_counting_sort(std::span<const Index>(cell.get(), n), cell_count_, nullptr, order);
     return order;
 }
 
@@ -142,11 +166,11 @@ template <int Dim> void CellGrid<Dim>::bin(std::span<const Vec<Dim>> points)
 {
     points_ = points;
     const auto n = points.size();
-    std::vector<Index> cell(n);
+    const auto cell = std::make_unique_for_overwrite<Index[]>(n); // every entry written below
 #pragma omp parallel for schedule(static) if (n >= parallel_min_items)
     for (std::size_t a = 0; a < n; ++a)
         cell[a] = cell_of(points[a]);
-    stable_counting_sort(cell, cell_count_, cell_start_, binned_);
+    stable_counting_sort(std::span<const Index>(cell.get(), n), cell_count_, &cell_start_, binned_);
 }
 
 template <int Dim>
