@@ -369,7 +369,11 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
 template <int Dim>
 long count_particles_inside_walls(const Setup<Dim>& setup, const particles::ParticleSet<Dim>& ps)
 {
+    // A closest-point query per particle and wall shape: the largest serial part of the
+    // measurement (3 % of a 2-thread flume run; docs/benchmarks.md, session 11). The count is
+    // an integer sum, so the threads do not change it.
     long count = 0;
+#pragma omp parallel for schedule(static) reduction(+ : count) if (ps.n_fluid >= 4096)
     for (Index i = 0; i < ps.n_fluid; ++i)
     {
         const auto& x = ps.position[static_cast<std::size_t>(i)];
