@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <random>
+#include <type_traits>
 
 using namespace isph;
 
@@ -203,4 +204,69 @@ TEST(CellGrid, ListRebuiltInThePreviousListsStorage)
         }
     }
     omp_set_num_threads(1);
+}
+
+TEST(CellGrid, CollectNearVisitsWhatForEachNearVisitsInItsOrder)
+{
+    // The list builder's branch-free path must give the visitor's neighbours, in its order
+    // (the PPE's summation order depends on it), without the skipped point.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    auto check = [&](auto dim_tag, Real radius)
+    {
+        constexpr int Dim = decltype(dim_tag)::value;
+        std::vector<Vec<Dim>> p(3000);
+        for (auto& x : p)
+            for (int d = 0; d < Dim; ++d)
+                x[d] = u(rng);
+        neighbors::CellGrid<Dim> grid(Vec<Dim>::Zero(), Vec<Dim>::Ones(), radius);
+        grid.bin(p);
+        std::vector<std::int32_t> found;
+        for (std::size_t q = 0; q < p.size(); q += 7)
+        {
+            const auto skip = static_cast<Index>(q);
+            std::vector<std::int32_t> visited;
+            grid.for_each_near(p[q], radius,
+                               [&](Index j, const Vec<Dim>&, Real)
+                               {
+                                   if (j != skip)
+                                       visited.push_back(static_cast<std::int32_t>(j));
+                               });
+            const Index k = grid.collect_near(p[q], radius, skip, found);
+            ASSERT_EQ(std::vector<std::int32_t>(found.begin(), found.begin() + k), visited)
+                << Dim << "D query " << q;
+        }
+    };
+    check(std::integral_constant<int, 2>{}, 0.04);
+    check(std::integral_constant<int, 3>{}, 0.12);
+}
+
+TEST(CellGrid, SortWithFarMoreCellsThanPointsIsThreadIndependent)
+{
+    // A long, mostly empty grid (the flume's dry domain): the counting sort's scan over the
+    // cells runs in per-thread key ranges; order and cell starts must be the serial ones.
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Vec<2>> p(3000);
+    for (auto& x : p)
+        x = Vec<2>(20.0 * u(rng), 0.1 * u(rng));
+    const neighbors::CellGrid<2> grid(Vec<2>(0, 0), Vec<2>(20, 1), 0.005); // 800 000 cells
+    omp_set_num_threads(1);
+    const auto order_one = grid.sort_order(p);
+    neighbors::CellGrid<2> grid_one = grid;
+    grid_one.bin(p);
+    const auto list_one = neighbors::build_neighbor_list<2>(grid_one, p, 0.005, 0);
+    for (int threads : {2, 3})
+    {
+        omp_set_num_threads(threads);
+        EXPECT_EQ(grid.sort_order(p), order_one) << threads;
+        neighbors::CellGrid<2> g = grid;
+        g.bin(p);
+        const auto list = neighbors::build_neighbor_list<2>(g, p, 0.005, 0);
+        EXPECT_EQ(list.offsets, list_one.offsets) << threads;
+        EXPECT_EQ(list.indices, list_one.indices) << threads;
+    }
+    omp_set_num_threads(1);
+    const auto brute = neighbors::brute_force_neighbor_list<2>(p, p, 0.005, 0);
+    ASSERT_EQ(list_one.offsets, brute.offsets);
 }
