@@ -3,6 +3,7 @@
 
 #include "isph/core/types.hpp"
 
+#include <algorithm>
 #include <numbers>
 #include <string>
 
@@ -20,7 +21,7 @@ enum class KernelType
 template <int Dim> class Kernel
 {
 public:
-    Kernel(KernelType type, Real h) : type_(type), h_(h), inv_h_(1.0 / h)
+    Kernel(KernelType type, Real h) : type_(type), h_(h), inv_h_(1.0 / h), support_(2.0 * h)
     {
         const Real pi = std::numbers::pi;
         if (type == KernelType::wendland_c2)
@@ -31,43 +32,45 @@ public:
 
     Real h() const { return h_; }
     /// Support radius 2h.
-    Real support() const { return 2.0 * h_; }
+    Real support() const { return support_; }
     KernelType type() const { return type_; }
 
     /// W(r).
     Real value(Real r) const
     {
-        const Real q = r * inv_h_;
-        if (q >= 2.0)
+        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
+        if (r >= support_)
             return 0.0;
+        const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // W = a_d (1 - q/2)^4 (2q + 1)
-            const Real t = 1.0 - 0.5 * q;
+            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
             const Real t2 = t * t;
             return norm_ * t2 * t2 * (2.0 * q + 1.0);
         }
         if (q < 1.0)
             return norm_ * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-        const Real t = 2.0 - q;
+        const Real t = std::max(0.0, 2.0 - q);
         return norm_ * 0.25 * t * t * t;
     }
 
     /// dW/dr (<= 0).
     Real derivative(Real r) const
     {
-        const Real q = r * inv_h_;
-        if (q >= 2.0)
+        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
+        if (r >= support_)
             return 0.0;
+        const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // dW/dq = -5 q (1 - q/2)^3
-            const Real t = 1.0 - 0.5 * q;
+            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
             return norm_ * (-5.0 * q * t * t * t) * inv_h_;
         }
         if (q < 1.0)
             return norm_ * (-3.0 * q + 2.25 * q * q) * inv_h_;
-        const Real t = 2.0 - q;
+        const Real t = std::max(0.0, 2.0 - q);
         return norm_ * (-0.75 * t * t) * inv_h_;
     }
 
@@ -76,18 +79,19 @@ public:
     /// neighbour, and three divisions per pair were a measurable share of them (session 11).
     Real derivative_over_r(Real r) const
     {
-        const Real q = r * inv_h_;
-        if (q >= 2.0)
+        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
+        if (r >= support_)
             return 0.0;
+        const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // (dW/dq) / (h r) = -5 (1 - q/2)^3 / h^2
-            const Real t = 1.0 - 0.5 * q;
+            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
             return norm_ * (-5.0 * t * t * t) * inv_h_ * inv_h_;
         }
         if (q < 1.0)
             return norm_ * (-3.0 + 2.25 * q) * inv_h_ * inv_h_;
-        const Real t = 2.0 - q;
+        const Real t = std::max(0.0, 2.0 - q);
         return norm_ * (-0.75 * t * t) * inv_h_ / r;
     }
 
@@ -102,7 +106,8 @@ public:
 private:
     KernelType type_;
     Real h_;
-    Real inv_h_; ///< 1 / h: the pair loops multiply by it rather than divide
+    Real inv_h_;   ///< 1 / h: the pair loops multiply by it rather than divide
+    Real support_; ///< 2 h
     Real norm_ = 0;
 };
 

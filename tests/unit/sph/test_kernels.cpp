@@ -80,3 +80,27 @@ TEST(Kernels, LatticeSumCloseToOneAndGradientSumZero)
         EXPECT_LT(g.norm(), 1e-9);
     }
 }
+
+TEST(Kernels, DerivativeOverRIsTheQuotientToRoundOff)
+{
+    // The closed form of (dW/dr) / r used by the gradient (no division by r or h) must equal
+    // the quotient derivative(r) / r to a few ulp: both are a handful of correctly rounded
+    // operations on the same q, so 1e-14 relative is round-off, not a model difference.
+    for (auto type : {sph::KernelType::wendland_c2, sph::KernelType::cubic_spline})
+    {
+        const sph::Kernel<2> k(type, 0.013);
+        for (double q = 0.001; q < 2.0; q += 0.0137)
+        {
+            const double r = q * k.h();
+            const double quotient = k.derivative(r) / r;
+            EXPECT_NEAR(k.derivative_over_r(r), quotient, 1e-14 * std::abs(quotient) + 1e-300) << q;
+            const Vec<2> r_ij(0.6 * r, -0.8 * r);
+            const Vec<2> g = k.gradient(r_ij, r);
+            EXPECT_NEAR(g[0], quotient * r_ij[0], 1e-14 * std::abs(quotient * r_ij[0]));
+        }
+        // Finite at r -> 0 (the limit of a smooth kernel's (dW/dr)/r), zero outside.
+        EXPECT_TRUE(std::isfinite(k.derivative_over_r(1e-12 * k.h())));
+        EXPECT_LT(k.derivative_over_r(1e-12 * k.h()), 0.0);
+        EXPECT_EQ(k.derivative_over_r(k.support()), 0.0);
+    }
+}
