@@ -95,7 +95,9 @@ public:
     /// fast path: every candidate is written and the count advanced by the test's outcome, with
     /// no branch on it (a third of the candidates pass, irregularly, and the branch of
     /// for_each_near mispredicted at that rate; docs/benchmarks.md, session 11). `out` grows
-    /// to hold all candidates of the 3^Dim cells before the loop.
+    /// to hold all candidates of the 3^Dim cells before the loop. Its cell walk repeats
+    /// for_each_near's on purpose: built on a shared helper returning the runs, the neighbour
+    /// phase took 1.62 s instead of 1.10 s on the headline (session 11).
     Index collect_near(const Vec<Dim>& x, Real radius, Index skip,
                        std::vector<std::int32_t>& out) const
     {
