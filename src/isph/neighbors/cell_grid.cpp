@@ -78,6 +78,11 @@ namespace
 /// Loops over fewer items than this run on the calling thread: waking the OpenMP team costs
 /// more (the same threshold as linsolve::parallel_min_work, which says how it was measured).
 constexpr std::size_t parallel_min_items = 16384;
+/// The same for the list builder, counted in queries: each query tests the points of 3^Dim
+/// cells (about 60 in 2D, 200 in 3D at h = 1.3 dp), so a few hundred queries are already more
+/// work than waking the team costs. At 16 384 the wall markers' list of the 2D flume at
+/// dp 0.005 m (5 652 queries) was built on one thread (session 11).
+constexpr std::size_t parallel_min_queries = 512;
 
 /// Stable counting sort of the items 0..n-1 by key[a] in [0, key_count): order[pos] = item and
 /// start[c] = position of the first item of key c (start has key_count + 1 entries). Each
@@ -189,7 +194,7 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
     list.offsets.assign(static_cast<size_t>(n) + 1, 0);
     list.indices.resize(list.indices.capacity()); // value-initialises only the headroom
     const size_t capacity = list.indices.size();
-    const int threads = static_cast<size_t>(n) < parallel_min_items ? 1 : omp_get_max_threads();
+    const int threads = static_cast<size_t>(n) < parallel_min_queries ? 1 : omp_get_max_threads();
     std::vector<size_t> share(static_cast<size_t>(threads) + 1, 0);
     std::vector<Index> chunk_base(static_cast<size_t>(threads) + 1, 0);
     bool overflowed = false;
