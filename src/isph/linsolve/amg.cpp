@@ -721,9 +721,9 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     // wall rows at the end do not unbalance the split), rounded to whole blocks. x, old and b of
     // those rows then stay in the thread's own cache from pass to pass. Blocks handed out
     // dynamically (as until session 10) moved them between the cores at every sweep: a V-cycle
-    // on the 2D flume's PPE took 17 % longer on 2 threads (docs/benchmarks.md, session 11). A
-    // block's result depends only on the values before the sweep and its own rows, so the bits
-    // do not depend on which thread sweeps it.
+    // on the 2D flume's PPE took 2.9 ms against 2.2 ms on 2 threads (docs/benchmarks.md,
+    // session 11). A block's result depends only on the values before the sweep and its own
+    // rows, so the bits do not depend on which thread sweeps it.
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
         const auto [thread, threads] = thread_in_team();
