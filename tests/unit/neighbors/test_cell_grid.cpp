@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <random>
 #include <type_traits>
+#include <utility>
 
 using namespace isph;
 
@@ -31,6 +32,31 @@ void expect_equal_to_brute_force(const std::vector<Vec<Dim>>& pts, Real radius, 
         std::sort(a.begin(), a.end());
         ASSERT_EQ(a, b) << "query " << q;
     }
+}
+
+/// The sort order, the binning and the list on 2 and 3 threads equal those on one thread (set
+/// back to one at the end); returns the one-thread order and list.
+std::pair<std::vector<Index>, neighbors::NeighborList>
+expect_thread_independent(const neighbors::CellGrid<2>& grid, const std::vector<Vec<2>>& p,
+                          Real radius)
+{
+    omp_set_num_threads(1);
+    auto order_one = grid.sort_order(p);
+    neighbors::CellGrid<2> grid_one = grid;
+    grid_one.bin(p);
+    auto list_one = neighbors::build_neighbor_list<2>(grid_one, p, radius, 0);
+    for (int threads : {2, 3})
+    {
+        omp_set_num_threads(threads);
+        EXPECT_EQ(grid.sort_order(p), order_one) << threads;
+        neighbors::CellGrid<2> g = grid;
+        g.bin(p);
+        const auto list = neighbors::build_neighbor_list<2>(g, p, radius, 0);
+        EXPECT_EQ(list.offsets, list_one.offsets) << threads;
+        EXPECT_EQ(list.indices, list_one.indices) << threads;
+    }
+    omp_set_num_threads(1);
+    return {std::move(order_one), std::move(list_one)};
 }
 
 } // namespace
@@ -129,28 +155,13 @@ TEST(CellGrid, LargeSetsSortAndListTheSameOnAnyThreadCount)
     for (auto& x : p)
         x = Vec<2>(u(rng), u(rng));
     const neighbors::CellGrid<2> grid(Vec<2>(0, 0), Vec<2>(1, 1), 0.02);
-    omp_set_num_threads(1);
-    const auto order_one = grid.sort_order(p);
-    neighbors::CellGrid<2> grid_one = grid;
-    grid_one.bin(p);
-    const auto list_one = neighbors::build_neighbor_list<2>(grid_one, p, 0.02, 0);
+    const auto [order_one, list_one] = expect_thread_independent(grid, p, 0.02);
     for (std::size_t a = 1; a < order_one.size(); ++a)
     {
         const auto c0 = grid.z_rank(grid.cell_of(p[order_one[a - 1]])),
                    c1 = grid.z_rank(grid.cell_of(p[order_one[a]]));
         ASSERT_TRUE(c0 < c1 || (c0 == c1 && order_one[a - 1] < order_one[a])) << a;
     }
-    for (int threads : {2, 3})
-    {
-        omp_set_num_threads(threads);
-        EXPECT_EQ(grid.sort_order(p), order_one) << threads;
-        neighbors::CellGrid<2> g = grid;
-        g.bin(p);
-        const auto list = neighbors::build_neighbor_list<2>(g, p, 0.02, 0);
-        EXPECT_EQ(list.offsets, list_one.offsets) << threads;
-        EXPECT_EQ(list.indices, list_one.indices) << threads;
-    }
-    omp_set_num_threads(1);
     const auto brute = neighbors::brute_force_neighbor_list<2>(p, std::span(p).first(500), 0.02, 0);
     for (std::size_t q = 0; q < 500; ++q)
     {
@@ -251,22 +262,7 @@ TEST(CellGrid, SortWithFarMoreCellsThanPointsIsThreadIndependent)
     for (auto& x : p)
         x = Vec<2>(20.0 * u(rng), 0.1 * u(rng));
     const neighbors::CellGrid<2> grid(Vec<2>(0, 0), Vec<2>(20, 1), 0.005); // 800 000 cells
-    omp_set_num_threads(1);
-    const auto order_one = grid.sort_order(p);
-    neighbors::CellGrid<2> grid_one = grid;
-    grid_one.bin(p);
-    const auto list_one = neighbors::build_neighbor_list<2>(grid_one, p, 0.005, 0);
-    for (int threads : {2, 3})
-    {
-        omp_set_num_threads(threads);
-        EXPECT_EQ(grid.sort_order(p), order_one) << threads;
-        neighbors::CellGrid<2> g = grid;
-        g.bin(p);
-        const auto list = neighbors::build_neighbor_list<2>(g, p, 0.005, 0);
-        EXPECT_EQ(list.offsets, list_one.offsets) << threads;
-        EXPECT_EQ(list.indices, list_one.indices) << threads;
-    }
-    omp_set_num_threads(1);
+    const auto list_one = expect_thread_independent(grid, p, 0.005).second;
     const auto brute = neighbors::brute_force_neighbor_list<2>(p, p, 0.005, 0);
     ASSERT_EQ(list_one.offsets, brute.offsets);
 }
