@@ -418,9 +418,17 @@ def series_accuracy(path):
 
 def derive(runs):
     """Speed-ups, resolution ratios, marginal memory, headline."""
-    ok = [r for r in runs if r.get("steps")]
+    ok_all = [r for r in runs if r.get("steps")]
     d = {"speedup": [], "resolution": [], "marginal_memory": [], "headline": []}
-    keyed = {(r["case"], r["spacing_m"], r["threads"]): r for r in ok}
+    # Repeated configurations (--pairs): the fastest run of each stands for it.
+    keyed = {}
+    walls = {}
+    for r in ok_all:
+        k = (r["case"], r["spacing_m"], r["threads"])
+        walls.setdefault(k, []).append(r["wall_time_s"])
+        if k not in keyed or r["wall_time_s"] < keyed[k]["wall_time_s"]:
+            keyed[k] = r
+    ok = [r for r in ok_all if keyed[(r["case"], r["spacing_m"], r["threads"])] is r]
     cases = sorted({r["case"] for r in ok}, key=lambda c: [x["case"] for x in ok].index(c))
     for c in cases:
         spacings = sorted({r["spacing_m"] for r in ok if r["case"] == c}, reverse=True)
@@ -431,6 +439,7 @@ def derive(runs):
                 d["speedup"].append({
                     "case": c, "spacing_m": s,
                     "wall_1_thread_s": a["wall_time_s"], "wall_2_threads_s": b["wall_time_s"],
+                    "wall_1_thread_all_s": walls[(c, s, 1)], "wall_2_threads_all_s": walls[(c, s, 2)],
                     "speedup_2_over_1": a["wall_time_s"] / b["wall_time_s"],
                     "ppe_solve_speedup": (a["phase_s"]["ppe_solve"] / b["phase_s"]["ppe_solve"]
                                           if b["phase_s"].get("ppe_solve") else None),
@@ -676,10 +685,21 @@ def render(res, results_rel):
     if d["speedup"]:
         L.append("### Threads: 2 threads against 1")
         L.append("")
+        def walls_cell(best, every):
+            # The fastest run, and all of them when the configuration was repeated (--pairs).
+            if every and len(every) > 1:
+                return f"{best:.2f} ({' / '.join(f'{w:.2f}' for w in every)})"
+            return f"{best:.2f}"
+        if any(len(s.get("wall_1_thread_all_s") or []) > 1 for s in d["speedup"]):
+            L.append("Each configuration ran several times, 1 and 2 threads alternating "
+                     "(`bench/run --pairs`); the speed-up is that of the fastest run of each, all "
+                     "runs in brackets.")
+            L.append("")
         L.append("| case | dp (m) | wall s, 1 thread | wall s, 2 threads | speed-up | PPE solve speed-up | rest speed-up | same steps and PPE iterations |")
         L.append("|---|---:|---:|---:|---:|---:|---:|---|")
         for s in d["speedup"]:
-            L.append(f"| {s['case']} | {s['spacing_m']:g} | {s['wall_1_thread_s']:.2f} | {s['wall_2_threads_s']:.2f} | "
+            L.append(f"| {s['case']} | {s['spacing_m']:g} | {walls_cell(s['wall_1_thread_s'], s.get('wall_1_thread_all_s'))} | "
+                     f"{walls_cell(s['wall_2_threads_s'], s.get('wall_2_threads_all_s'))} | "
                      f"**{s['speedup_2_over_1']:.2f}** | {f(s['ppe_solve_speedup'], '{:.2f}')} | "
                      f"{f(s['non_solve_speedup'], '{:.2f}')} | {'yes' if s['same_steps_and_iterations'] else 'no'} |")
         L.append("")
@@ -812,6 +832,12 @@ def main():
                     "were made (2 cores, other sessions building and testing), so absolute times "
                     "and especially the 2-thread figures are pessimistic and noisy.",
                     help="a note on the machine's state, printed in bold in docs/benchmarks.md")
+    ap.add_argument("--pairs", type=int, default=2, metavar="N",
+                    help="run each 1-thread/2-thread configuration N times, the two thread counts "
+                         "alternating; speed-ups and every derived figure use the fastest run of "
+                         "each (the least disturbed on a shared machine), all runs are kept in "
+                         "the results file (default 2; session 11 saw single runs minutes apart "
+                         "differ by half)")
     ap.add_argument("--ppe-solvers", action="store_true",
                     help="run the PPE preconditioner comparison instead (bench/ppe_bench.py)")
     ap.add_argument("--ppe-render", metavar="FILE",
@@ -870,10 +896,15 @@ def main():
     runs = []
     for case in cfg["cases"]:
         for sp in case["spacings"]:
-            for th in case["threads"]:
-                outdir = os.path.join(TMP, "runs", f"{case['key']}_dp{sp:g}_t{th}")
-                log(f"{case['key']} dp={sp:g} m end={case['end_time']} s threads={th} ...")
+            # Configurations with both thread counts run in alternating 1/2-thread pairs.
+            pairs = max(1, a.pairs) if len(case["threads"]) > 1 else 1
+            for rep in range(pairs):
+              for th in case["threads"]:
+                outdir = os.path.join(TMP, "runs", f"{case['key']}_dp{sp:g}_t{th}_r{rep}")
+                log(f"{case['key']} dp={sp:g} m end={case['end_time']} s threads={th}"
+                    + (f" (pair {rep + 1} of {pairs})" if pairs > 1 else "") + " ...")
                 r = one_run(root, isph, case, sp, th, outdir)
+                r["repeat"] = rep
                 runs.append(r)
                 if r.get("steps"):
                     log(f"  {r['particles_fluid']} fluid + {r['particles_wall']} wall, {r['steps']} steps, "
