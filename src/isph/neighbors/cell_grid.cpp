@@ -95,10 +95,10 @@ void stable_counting_sort(std::span<const Index> key, Index key_count, std::vect
 {
     // All four passes are parallel: the histograms are zeroed by their own threads and the
     // exclusive scan over (key, thread) runs in contiguous key ranges, one per thread, offset by
-    // the ranges' totals. A serial scan over every cell was most of the neighbour phase's
-    // serial time where the grid has far more cells than particles (the flume's long, mostly
-    // dry domain: 2 threads ran the phase only 1.16x faster than 1; docs/benchmarks.md,
-    // session 11). The positions are those of the serial sort.
+    // the ranges' totals. The serial scan it replaces grows with the cell count, which can far
+    // exceed the particle count (the flume's long, mostly dry grid has 700 000 cells); on the
+    // 2D flume at dp 0.0025 m the neighbour phase went only from 0.229 to 0.221 s on 2 threads
+    // (docs/benchmarks.md, session 11). The positions are those of the serial sort.
     const std::size_t n = key.size(), keys = static_cast<std::size_t>(key_count);
     if (start)
         start->resize(keys + 1);

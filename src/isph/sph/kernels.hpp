@@ -17,7 +17,9 @@ enum class KernelType
     cubic_spline ///< Monaghan & Lattanzio 1985 M4 spline, support 2h
 };
 
-/// A kernel W(r, h) with its radial derivative; q = r / h, support q < 2.
+/// A kernel W(r, h) with its radial derivative; q = r / h, support q < 2. Every evaluation
+/// tests the support on r itself (r >= 2h gives 0), since q = r (1/h) can round below 2 at
+/// r = 2h, and clamps 1 - q/2 (2 - q) at 0, since q can round above 2 just inside it.
 template <int Dim> class Kernel
 {
 public:
@@ -38,14 +40,13 @@ public:
     /// W(r).
     Real value(Real r) const
     {
-        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
         if (r >= support_)
             return 0.0;
         const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // W = a_d (1 - q/2)^4 (2q + 1)
-            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
+            const Real t = std::max(0.0, 1.0 - 0.5 * q);
             const Real t2 = t * t;
             return norm_ * t2 * t2 * (2.0 * q + 1.0);
         }
@@ -58,14 +59,13 @@ public:
     /// dW/dr (<= 0).
     Real derivative(Real r) const
     {
-        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
         if (r >= support_)
             return 0.0;
         const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // dW/dq = -5 q (1 - q/2)^3
-            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
+            const Real t = std::max(0.0, 1.0 - 0.5 * q);
             return norm_ * (-5.0 * q * t * t * t) * inv_h_;
         }
         if (q < 1.0)
@@ -79,14 +79,13 @@ public:
     /// neighbour, and three divisions per pair were a measurable share of them (session 11).
     Real derivative_over_r(Real r) const
     {
-        // The support is tested on r itself: q = r (1/h) can round below 2 at r = 2h.
         if (r >= support_)
             return 0.0;
         const Real q = r * inv_h_;
         if (type_ == KernelType::wendland_c2)
         {
             // (dW/dq) / (h r) = -5 (1 - q/2)^3 / h^2
-            const Real t = std::max(0.0, 1.0 - 0.5 * q); // q may round above 2 just inside
+            const Real t = std::max(0.0, 1.0 - 0.5 * q);
             return norm_ * (-5.0 * t * t * t) * inv_h_ * inv_h_;
         }
         if (q < 1.0)
