@@ -269,6 +269,7 @@ public:
             ppe_preconditioner_builds_ += report.solver.preconditioner_fresh ? 1 : 0;
             ppe_iterations_max_ = std::max(ppe_iterations_max_, report.solver.iterations);
             ppe_traffic_ += report.solver.matrix_traffic;
+            ppe_setup_seconds_ += report.solver.setup_seconds;
             if (report.solver.reason == "round_off_floor")
             {
                 // Accepted on the residual's rounding floor (docs/linsolve.md): said once, counted
@@ -1185,6 +1186,8 @@ private:
         // must move at least (linsolve/csr_matrix.hpp): their ratio is a lower bound of the
         // bandwidth the solve achieves. Like the phase times, these cover this process only.
         timing["ppe_matrix_pass_s"] = ppe_traffic_.seconds;
+        // Preconditioner set-ups and refreshes (AMG hierarchy), also part of ppe_solve_s.
+        timing["ppe_setup_s"] = ppe_setup_seconds_;
         timing["ppe_matrix_bytes"] = ppe_traffic_.bytes;
         timing["ppe_matrix_bandwidth_GB_s"] =
             ppe_traffic_.seconds > 0 ? ppe_traffic_.bytes / ppe_traffic_.seconds / 1e9 : 0.0;
@@ -1231,6 +1234,7 @@ private:
     std::int64_t ppe_preconditioner_builds_ = 0; ///< PPE solves that built their preconditioner
     int ppe_iterations_max_ = 0;
     linsolve::MatrixTraffic ppe_traffic_; ///< this process's PPE matrix passes (not checkpointed)
+    double ppe_setup_seconds_ = 0;        ///< this process's preconditioner set-ups (same)
     /// This process's PPE solves accepted on the residual's round-off floor (not checkpointed).
     std::int64_t ppe_floor_solves_ = 0;
     std::int64_t removed_total_ = 0;

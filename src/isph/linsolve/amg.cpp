@@ -1,7 +1,7 @@
 // linsolve: smoothed-aggregation AMG (Vanek, Mandel & Brezina 1996), used as a preconditioner:
 // strength graph -> greedy aggregation -> tentative prolongator P0 (piecewise constant) ->
 // Jacobi-smoothed P = (I - omega D^-1 A) P0 -> Galerkin coarse operator A_c = P^T A P, until a
-// level is small enough for a dense LU. One apply is a V(1,1)-cycle with a block Gauss-Seidel
+// level is small enough for a dense LU. One apply is a V(0,2)-cycle with a block Gauss-Seidel
 // smoother. Why hand-written: see amg.hpp.
 #include "isph/linsolve/amg.hpp"
 
@@ -916,13 +916,22 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
     }
     for (int s = 0; s < options_.pre_sweeps; ++s)
         smooth(l, b, x, false, s == 0 ? SweepStart::zero : SweepStart::copy_x);
-    if (options_.pre_sweeps == 0)
-        for_each_index(n, [&](Index i) { x[us(i)] = 0; });
-    // Fused passes, the same bits as a product followed by a vector loop: res = b - A x, and
-    // x += P e_c together with the post-smoother's copy of x (one pass over x, not three).
-    residual(*l.a, b, x, l.res, traffic_);
     const Level& c = levels_[k + 1];
-    multiply(l.r, l.res, c.b, traffic_);
+    if (options_.pre_sweeps == 0)
+    {
+        // x = 0, so the residual is b itself: restricted without the product b - A 0 (the same
+        // bits, one pass over A fewer per level and cycle).
+        for_each_index(n, [&](Index i) { x[us(i)] = 0; });
+        multiply(l.r, b, c.b, traffic_);
+    }
+    else
+    {
+        // Fused passes, the same bits as a product followed by a vector loop: res = b - A x,
+        // and x += P e_c together with the post-smoother's copy of x (one pass over x, not
+        // three).
+        residual(*l.a, b, x, l.res, traffic_);
+        multiply(l.r, l.res, c.b, traffic_);
+    }
     cycle(k + 1, c.b, c.x);
     multiply_add(l.p, c.x, x, options_.post_sweeps > 0 ? std::span<Real>(l.old) : std::span<Real>(),
                  traffic_);

@@ -36,8 +36,14 @@ struct AmgOptions
     /// Prolongator truncation: entries of a row of P below this times the row's largest |p_ij|
     /// are dropped and the rest rescaled to keep the row sum (0 keeps P whole).
     Real truncation = 0.1;
-    int pre_sweeps = 1;     ///< block Gauss-Seidel sweeps before the coarse correction
-    int post_sweeps = 1;    ///< and after it (backward order)
+    /// Block Gauss-Seidel sweeps before the coarse correction (forward order) and after it
+    /// (backward order). None before and two after: with x = 0 the residual is b itself, so a
+    /// cycle makes one pass over each level's matrix fewer than with one sweep each side. On the
+    /// 2D dam break's PPE it cost 2 % more BiCGSTAB iterations and 22 % less solve time than the
+    /// symmetric 1 + 1 (docs/benchmarks.md, session 12). CG needs the symmetric cycle
+    /// (pre_sweeps == post_sweeps, see symmetric()), which solve() builds for itself.
+    int pre_sweeps = 0;
+    int post_sweeps = 2;
     Index max_coarse = 256; ///< a level with at most this many rows is solved by dense LU
     int max_levels = 12;
     /// Levels whose rows all start with their diagonal (the PPE's finest) are smoothed by a
@@ -79,6 +85,9 @@ public:
     bool refresh_finest(CsrMatrixRef a, std::span<const Index> old_row);
 
     int levels() const { return static_cast<int>(levels_.size()); }
+    /// One V-cycle is a symmetric operator for a symmetric A (as CG requires): as many forward
+    /// sweeps before the coarse correction as backward sweeps after it.
+    bool symmetric() const { return options_.pre_sweeps == options_.post_sweeps; }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
     CsrMatrixRef level_operator(int k) const { return *levels_.at(static_cast<std::size_t>(k)).a; }
     /// Rows of each level, finest first.

@@ -309,15 +309,22 @@ Real jacobi_pivot(Real diagonal)
 class Preconditioner
 {
 public:
-    /// Builds M from A (A already validated by check_system).
-    Preconditioner(PreconditionerKind kind, CsrMatrixRef a) : kind_(kind), n_(a.rows())
+    /// Builds M from A (A already validated by check_system). symmetric: M must be symmetric
+    /// for a symmetric A (CG), so the AMG takes one sweep on each side of its coarse correction.
+    Preconditioner(PreconditionerKind kind, CsrMatrixRef a, bool symmetric)
+        : kind_(kind), n_(a.rows())
     {
         if (kind_ == PreconditionerKind::jacobi)
             a.visit([&](const auto& m) { build_jacobi(m); });
         else if (kind_ == PreconditionerKind::ilu0)
             a.visit([&](const auto& m) { build_ilu0(m); });
         else if (kind_ == PreconditionerKind::amg)
-            amg_ = std::make_unique<AmgHierarchy>(a);
+        {
+            AmgOptions options;
+            if (symmetric)
+                options.pre_sweeps = options.post_sweeps = 1;
+            amg_ = std::make_unique<AmgHierarchy>(a, options);
+        }
     }
 
     /// M = the caller's AMG hierarchy (kept across solves; it must be built for, or refreshed
@@ -862,6 +869,10 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
     const PreconditionerKind kind = parse_preconditioner(control.preconditioner);
     check_control(control);
     a.visit([&](const auto& m) { check_system(m, b, x); });
+    if (amg && method == Method::cg && !amg->symmetric())
+        throw InputError("solve: CG needs a symmetric preconditioner, and the AMG hierarchy given "
+                         "has a V-cycle that is not (AmgOptions::pre_sweeps must equal "
+                         "post_sweeps)");
     if (amg && amg->level_operator(0).rows() != a.rows())
         throw InputError("solve: the AMG hierarchy has " +
                          std::to_string(amg->level_operator(0).rows()) + " rows, the matrix " +
@@ -897,7 +908,8 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
     else
     {
         const auto start = std::chrono::steady_clock::now();
-        const Preconditioner m = amg ? Preconditioner(*amg) : Preconditioner(kind, a);
+        const Preconditioner m =
+            amg ? Preconditioner(*amg) : Preconditioner(kind, a, method == Method::cg);
         report.setup_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         Krylov k{a, b, x, r, m, reducer, target, control.max_iterations, traffic};

@@ -1,6 +1,7 @@
 // Tests of the AMG preconditioner: BiCGSTAB + amg solves 2D and 3D Poisson problems with
 // Dirichlet rows to the analytic solution, and its iteration count stays nearly flat under grid
 // refinement (issue 4: finer grid within 1.5x of the coarser one).
+#include "isph/core/error.hpp"
 #include "isph/linsolve/amg.hpp"
 #include "isph/linsolve/solver.hpp"
 
@@ -10,6 +11,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace
@@ -299,22 +302,117 @@ TEST(Amg, DiagonalFirstSmootherGivesTheGeneralPathsBits)
             }
             a.offsets.push_back(a.nonzeros());
         }
-    isph::linsolve::AmgOptions general;
-    general.diagonal_first_path = false;
-    const isph::linsolve::AmgHierarchy fast(a), slow(a, general);
-    ASSERT_GE(fast.levels(), 2);
-    std::vector<Real> r(static_cast<std::size_t>(a.rows)), z_fast(r.size()), z_slow(r.size());
+    std::vector<Real> r(static_cast<std::size_t>(a.rows));
     for (auto& v : r)
         v = next() - 0.5;
-    fast.apply(r, z_fast);
-    slow.apply(r, z_slow);
-    EXPECT_EQ(z_fast, z_slow);
-    // And through a whole solve (pre- and post-sweeps from non-zero iterates).
-    std::vector<Real> x_fast(r.size(), 0.0), x_slow(r.size(), 0.0);
-    const SolverControl control{"bicgstab", "amg", 1e-10, 200};
-    const auto rf = isph::linsolve::solve(a, r, x_fast, control, fast);
-    const auto rs = isph::linsolve::solve(a, r, x_slow, control, slow);
-    EXPECT_TRUE(rf.converged);
-    EXPECT_EQ(rf.iterations, rs.iterations);
-    EXPECT_EQ(x_fast, x_slow);
+    // The default cycle (backward sweeps only) and cycles with forward pre-sweeps from zero and
+    // from a non-zero iterate (the second pre-sweep).
+    for (const auto& [pre, post] : {std::pair{0, 2}, std::pair{1, 1}, std::pair{2, 1}})
+    {
+        SCOPED_TRACE(::testing::Message() << pre << " + " << post << " sweeps");
+        isph::linsolve::AmgOptions options;
+        options.pre_sweeps = pre;
+        options.post_sweeps = post;
+        isph::linsolve::AmgOptions general = options;
+        general.diagonal_first_path = false;
+        const isph::linsolve::AmgHierarchy fast(a, options), slow(a, general);
+        ASSERT_GE(fast.levels(), 2);
+        std::vector<Real> z_fast(r.size()), z_slow(r.size());
+        fast.apply(r, z_fast);
+        slow.apply(r, z_slow);
+        EXPECT_EQ(z_fast, z_slow);
+        // And through a whole solve (sweeps from non-zero iterates).
+        std::vector<Real> x_fast(r.size(), 0.0), x_slow(r.size(), 0.0);
+        const SolverControl control{"bicgstab", "amg", 1e-10, 200};
+        const auto rf = isph::linsolve::solve(a, r, x_fast, control, fast);
+        const auto rs = isph::linsolve::solve(a, r, x_slow, control, slow);
+        EXPECT_TRUE(rf.converged);
+        EXPECT_EQ(rf.iterations, rs.iterations);
+        EXPECT_EQ(x_fast, x_slow);
+    }
+}
+
+/// The 5-point Laplacian on the interior nodes of an m x m grid (Dirichlet values eliminated):
+/// symmetric positive definite, rows stored diagonal first.
+CsrMatrix interior_laplacian(Index m)
+{
+    const Index side = m - 1;
+    CsrMatrix a;
+    a.rows = a.columns = side * side;
+    for (Index j = 0; j < side; ++j)
+        for (Index i = 0; i < side; ++i)
+        {
+            const Index row = j * side + i;
+            a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(row));
+            a.values.push_back(4.0);
+            for (const auto& [di, dj] :
+                 {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}})
+                if (i + di >= 0 && i + di < side && j + dj >= 0 && j + dj < side)
+                {
+                    a.cols.push_back(
+                        static_cast<isph::linsolve::ColumnIndex>(row + dj * side + di));
+                    a.values.push_back(-1.0);
+                }
+            a.offsets.push_back(a.nonzeros());
+        }
+    return a;
+}
+
+TEST(Amg, CycleWithOneSweepEachSideIsSymmetricAndTheDefaultIsNot)
+{
+    // CG needs a symmetric preconditioner. With a forward block Gauss-Seidel sweep before the
+    // coarse correction and a backward one after it, the post-smoother is the pre-smoother's
+    // adjoint for a symmetric A, and R = P^T, so <M u, v> = <u, M v> up to rounding: each inner
+    // product sums 10^4 terms of size ~1, so 1e-10 relative is far above the rounding (~1e-13)
+    // and far below the asymmetry of the default cycle measured below.
+    const CsrMatrix a = interior_laplacian(101);
+    const auto n = static_cast<std::size_t>(a.rows);
+    std::vector<Real> u(n), v(n), mu(n), mv(n);
+    std::uint32_t state = 7;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+        state = state * 1664525u + 1013904223u;
+        u[i] = static_cast<Real>(state >> 8) / static_cast<Real>(1u << 24) - 0.5;
+        state = state * 1664525u + 1013904223u;
+        v[i] = static_cast<Real>(state >> 8) / static_cast<Real>(1u << 24) - 0.5;
+    }
+    auto asymmetry = [&](const isph::linsolve::AmgHierarchy& h)
+    {
+        h.apply(u, mu);
+        h.apply(v, mv);
+        Real mu_v = 0, u_mv = 0;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+            mu_v += mu[i] * v[i];
+            u_mv += u[i] * mv[i];
+        }
+        return std::abs(mu_v - u_mv) / std::max(std::abs(mu_v), std::abs(u_mv));
+    };
+    isph::linsolve::AmgOptions one_each_side;
+    one_each_side.pre_sweeps = one_each_side.post_sweeps = 1;
+    const isph::linsolve::AmgHierarchy symmetric(a, one_each_side), standard(a);
+    ASSERT_GE(symmetric.levels(), 3);
+    EXPECT_TRUE(symmetric.symmetric());
+    EXPECT_FALSE(standard.symmetric());
+    EXPECT_LT(asymmetry(symmetric), 1e-10);
+    EXPECT_GT(asymmetry(standard), 1e-6);
+
+    // solve() builds the symmetric cycle for CG itself, and refuses a caller's hierarchy whose
+    // cycle is not symmetric, naming the option.
+    std::vector<Real> b(n, 1.0), x(n, 0.0);
+    const SolverControl cg{"cg", "amg", 1e-10, 200};
+    const auto report = isph::linsolve::solve(a, b, x, cg);
+    EXPECT_TRUE(report.converged) << report.reason;
+    EXPECT_LT(report.iterations, 30);
+    x.assign(n, 0.0);
+    EXPECT_TRUE(isph::linsolve::solve(a, b, x, cg, symmetric).converged);
+    try
+    {
+        isph::linsolve::solve(a, b, x, cg, standard);
+        ADD_FAILURE() << "CG with a non-symmetric cycle was accepted";
+    }
+    catch (const isph::InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("pre_sweeps"), std::string::npos) << e.what();
+    }
 }
