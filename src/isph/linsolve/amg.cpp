@@ -919,10 +919,15 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
     const Level& c = levels_[k + 1];
     if (options_.pre_sweeps == 0)
     {
-        // x = 0, so the residual is b itself: restricted without the product b - A 0 (the same
-        // bits, one pass over A fewer per level and cycle).
-        for_each_index(n, [&](Index i) { x[us(i)] = 0; });
+        // x = 0, so the residual is b itself: restricted without the product b - A 0, and x =
+        // P e_c is set rather than added to zeros (the same values, two passes over A and x
+        // fewer per level and cycle).
         multiply(l.r, b, c.b, traffic_);
+        cycle(k + 1, c.b, c.x);
+        if (options_.post_sweeps > 0)
+            multiply_copy(l.p, c.x, x, l.old, traffic_);
+        else
+            multiply(l.p, c.x, x, traffic_);
     }
     else
     {
@@ -931,10 +936,11 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
         // three).
         residual(*l.a, b, x, l.res, traffic_);
         multiply(l.r, l.res, c.b, traffic_);
+        cycle(k + 1, c.b, c.x);
+        multiply_add(l.p, c.x, x,
+                     options_.post_sweeps > 0 ? std::span<Real>(l.old) : std::span<Real>(),
+                     traffic_);
     }
-    cycle(k + 1, c.b, c.x);
-    multiply_add(l.p, c.x, x, options_.post_sweeps > 0 ? std::span<Real>(l.old) : std::span<Real>(),
-                 traffic_);
     for (int s = 0; s < options_.post_sweeps; ++s)
         smooth(l, b, x, true, s == 0 ? SweepStart::old_ready : SweepStart::copy_x);
 }

@@ -148,6 +148,12 @@ template <class Value>
 void multiply_add(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
                   std::span<Real> copy, MatrixTraffic& traffic);
 
+/// y = A x and copy = y in one pass (the prolongation into an x that is still 0 together with
+/// the smoother's copy of it), with its time and bytes added to traffic.
+template <class Value>
+void multiply_copy(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
+                   std::span<Real> copy, MatrixTraffic& traffic);
+
 /// The same matrix with its values converted to To (exact from float to double).
 template <class To, class From> BasicCsrMatrix<To> convert_values(const BasicCsrMatrix<From>& a)
 {
