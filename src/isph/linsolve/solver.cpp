@@ -927,13 +927,16 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
         traffic += preconditioner_traffic;
     }
 
-    // True residual at the end (identical bits to the confirmation when converged).
-    residual(a, b, x, r, traffic);
+    // True residual at the end. Every converged exit leaves it in r already (the confirmation,
+    // the initial residual, or GMRES's restart residual), so it is formed again only after the
+    // other exits, where r may be the recursive residual.
+    report.converged =
+        outcome.reason == Reason::converged || outcome.reason == Reason::round_off_floor;
+    if (!report.converged)
+        residual(a, b, x, r, traffic);
     report.final_residual = reducer.norm(r) / b_norm;
     report.matrix_traffic = traffic;
     report.iterations = outcome.iterations;
-    report.converged =
-        outcome.reason == Reason::converged || outcome.reason == Reason::round_off_floor;
     report.reason = reason_name(outcome.reason);
     return report;
 }

@@ -290,6 +290,26 @@ TEST_P(PoissonCombo, SolvesManufacturedDiscreteSystem)
     EXPECT_GT(report.iterations, 0);
     EXPECT_EQ(report.initial_residual, 1.0); // x0 = 0, so r0 = b
     EXPECT_LE(report.final_residual, 1e-10);
+    // The reported residual is the true ||b - A x|| / ||b|| of the returned x (solve() takes it
+    // from the convergence check instead of forming it again). Recomputed here in another
+    // summation order, each entry of b - A x may differ by at most 2 (k + 1) eps sum_j |a_ij x_j|
+    // (k <= 5 entries a row, forward error of a sum), so the norms by at most that vector's norm.
+    CsrMatrix abs_a = a;
+    for (Real& v : abs_a.values)
+        v = std::abs(v);
+    std::vector<Real> abs_x(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i)
+        abs_x[i] = std::abs(x[i]);
+    const std::vector<Real> ax = times(a, x), abs_ax = times(abs_a, abs_x);
+    Real r2 = 0, b2 = 0, e2 = 0;
+    for (std::size_t i = 0; i < b.size(); ++i)
+    {
+        r2 += (b[i] - ax[i]) * (b[i] - ax[i]);
+        b2 += b[i] * b[i];
+        e2 += abs_ax[i] * abs_ax[i];
+    }
+    const Real rounding = 12 * std::numeric_limits<Real>::epsilon() * std::sqrt(e2 / b2);
+    EXPECT_NEAR(report.final_residual, std::sqrt(r2 / b2), rounding);
     const Real cond = std::pow(1.0 / std::tan(std::numbers::pi / (2.0 * (n + 1))), 2);
     const Real error = relative_error(x, exact);
     EXPECT_LE(error, cond * report.final_residual * (1 + 1e-6));
