@@ -186,6 +186,7 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     fluid_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0,
         std::move(fluid_neighbors_));
+    collect_fluid_wall_pairs(ps.n_fluid);
     marker_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.marker.data(), us(ps.n_wall)), kernel_.support(), -1,
         std::move(marker_neighbors_));
@@ -203,6 +204,45 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     }
     for (Index k = 0; k < ps.n_wall; ++k)
         marker_weight_offsets_[us(k) + 1] += marker_weight_offsets_[us(k)];
+}
+
+template <int Dim> void IsphScheme<Dim>::collect_fluid_wall_pairs(Index n_fluid)
+{
+    // The body loads sum over the fluid-wall pairs serially (fixed bits). Scanning the whole
+    // fluid list for them, three times a step, was serial work over every pair while the other
+    // threads waited; the wall pairs are found here once, in one parallel pass: each thread
+    // collects those of one contiguous run of fluid particles, and the runs are joined in
+    // order (list order for any thread count).
+    std::vector<std::vector<std::pair<Index, Index>>> runs;
+    std::vector<std::size_t> at;
+#pragma omp parallel if (n_fluid >= linsolve::parallel_min_work)
+    {
+        const int threads = omp_get_num_threads(), t = omp_get_thread_num();
+#pragma omp single
+        {
+            runs.resize(us(threads));
+            at.assign(us(threads) + 1, 0);
+        }
+        auto& mine = runs[us(t)];
+        const Index begin = n_fluid * t / threads, end = n_fluid * (t + 1) / threads;
+        for (Index i = begin; i < end; ++i)
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const Index j = fluid_neighbors_.indices[us(a)];
+                if (j >= n_fluid)
+                    mine.emplace_back(i, j);
+            }
+#pragma omp barrier
+#pragma omp single
+        {
+            for (int u = 0; u < threads; ++u)
+                at[us(u) + 1] = at[us(u)] + runs[us(u)].size();
+            fluid_wall_pairs_.resize(at[us(threads)]);
+        }
+        std::copy(mine.begin(), mine.end(),
+                  fluid_wall_pairs_.begin() + static_cast<std::ptrdiff_t>(at[us(t)]));
+    }
 }
 
 template <int Dim> void IsphScheme<Dim>::compute_density(particles::ParticleSet<Dim>& ps)

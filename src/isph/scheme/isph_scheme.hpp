@@ -12,6 +12,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace isph::scheme
@@ -221,20 +222,19 @@ private:
     /// in memory order (fixed summation order for the body loads).
     template <class F> void for_each_fluid_wall_pair(const particles::ParticleSet<Dim>& ps, F&& f)
     {
-        const Index nf = ps.n_fluid;
-        for (Index i = 0; i < nf; ++i)
+        // Serial, in list order, so that sums into shared wall or body entries have fixed bits;
+        // over the compact pair list, not the whole fluid list (collect_fluid_wall_pairs).
+        for (const auto& [i, j] : fluid_wall_pairs_)
         {
-            const auto ui = static_cast<std::size_t>(i);
-            for (Index a = fluid_neighbors_.offsets[ui]; a < fluid_neighbors_.offsets[ui + 1]; ++a)
-            {
-                const Index j = fluid_neighbors_.indices[static_cast<std::size_t>(a)];
-                if (j < nf)
-                    continue;
-                const Vec<Dim> r_ij = ps.position[ui] - ps.position[static_cast<std::size_t>(j)];
-                f(i, j, r_ij, kernel_.gradient(r_ij, r_ij.norm()));
-            }
+            const Vec<Dim> r_ij =
+                ps.position[static_cast<std::size_t>(i)] - ps.position[static_cast<std::size_t>(j)];
+            f(i, j, r_ij, kernel_.gradient(r_ij, r_ij.norm()));
         }
     }
+    /// fluid_wall_pairs_ from fluid_neighbors_: every (fluid i, wall j) entry, i ascending and
+    /// in list order within i.
+    void collect_fluid_wall_pairs(Index n_fluid);
+    std::vector<std::pair<Index, Index>> fluid_wall_pairs_;
 
     SchemeParameters<Dim> parameters_;
     std::vector<bodies::WallBody<Dim>> bodies_;
