@@ -38,9 +38,10 @@ struct AmgOptions
     Real truncation = 0.1;
     /// Block Gauss-Seidel sweeps before the coarse correction (forward order) and after it
     /// (backward order). None before and two after: with x = 0 the residual is b itself, so a
-    /// cycle makes one pass over each level's matrix fewer than with one sweep each side. On the
-    /// 2D dam break's PPE it cost 2 % more BiCGSTAB iterations and 22 % less solve time than the
-    /// symmetric 1 + 1 (docs/benchmarks.md, session 12). CG needs the symmetric cycle
+    /// cycle makes one pass over each level's matrix fewer than with one sweep each side. In the
+    /// 2D dam break (dp 0.01 m, 0-0.6 s) it took 1.5 % fewer BiCGSTAB iterations and 22 % less
+    /// solve time than the symmetric 1 + 1 (replayed systems: 2 % more iterations;
+    /// docs/benchmarks.md, session 12). CG needs the symmetric cycle
     /// (pre_sweeps == post_sweeps, see symmetric()), which solve() builds for itself.
     int pre_sweeps = 0;
     int post_sweeps = 2;

@@ -362,9 +362,11 @@ TEST(Amg, CycleWithOneSweepEachSideIsSymmetricAndTheDefaultIsNot)
 {
     // CG needs a symmetric preconditioner. With a forward block Gauss-Seidel sweep before the
     // coarse correction and a backward one after it, the post-smoother is the pre-smoother's
-    // adjoint for a symmetric A, and R = P^T, so <M u, v> = <u, M v> up to rounding: each inner
-    // product sums 10^4 terms of size ~1, so 1e-10 relative is far above the rounding (~1e-13)
-    // and far below the asymmetry of the default cycle measured below.
+    // adjoint for a symmetric A, and R = P^T, so <M u, v> = <u, M v> up to rounding. Each inner
+    // product sums n = 10^4 terms whose magnitudes add to about 2.1e3 while the product is about
+    // 64, so its rounding is at most n eps 2.1e3 / 64 = 4e-11 relative: 1e-10 allows that. The
+    // V(1,1) cycle measured 0 (the two products came out bit-equal); the default V(0,2) cycle
+    // 7.5e-2, so its bound, 1e-3, still fails only a cycle that has become symmetric.
     const CsrMatrix a = interior_laplacian(101);
     const auto n = static_cast<std::size_t>(a.rows);
     std::vector<Real> u(n), v(n), mu(n), mv(n);
@@ -395,7 +397,7 @@ TEST(Amg, CycleWithOneSweepEachSideIsSymmetricAndTheDefaultIsNot)
     EXPECT_TRUE(symmetric.symmetric());
     EXPECT_FALSE(standard.symmetric());
     EXPECT_LT(asymmetry(symmetric), 1e-10);
-    EXPECT_GT(asymmetry(standard), 1e-6);
+    EXPECT_GT(asymmetry(standard), 1e-3);
 
     // solve() builds the symmetric cycle for CG itself, and refuses a caller's hierarchy whose
     // cycle is not symmetric, naming the option.
