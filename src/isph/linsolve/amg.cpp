@@ -1,8 +1,8 @@
 // linsolve: smoothed-aggregation AMG (Vanek, Mandel & Brezina 1996), used as a preconditioner:
 // strength graph -> greedy aggregation -> tentative prolongator P0 (piecewise constant) ->
 // Jacobi-smoothed P = (I - omega D^-1 A) P0 -> Galerkin coarse operator A_c = P^T A P, until a
-// level is small enough for a dense LU. One apply is a V(0,2)-cycle with a block Gauss-Seidel
-// smoother. Why hand-written: see amg.hpp.
+// level is small enough for a dense LU. One apply is a V(0,2)-cycle with a multicolour block
+// Gauss-Seidel smoother. Why hand-written: see amg.hpp.
 #include "isph/linsolve/amg.hpp"
 
 #include "isph/core/block_buffer.hpp"
@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #ifdef _OPENMP
@@ -33,10 +34,10 @@ namespace
 using ConstVector = std::span<const Real>;
 using Vector = std::span<Real>;
 
-/// Rows per Gauss-Seidel block: Gauss-Seidel inside a block, Jacobi between blocks (the
-/// values of other blocks are those from before the sweep). Fixed, so that the result does not
-/// depend on the thread count.
-constexpr Index smoother_block = 512;
+/// Rows per block of the multicolour Gauss-Seidel smoother (AmgHierarchy::smoother_block_rows):
+/// blocks of one colour are uncoupled and swept at once, each in place and in row order. Fixed,
+/// so that the result does not depend on the thread count.
+constexpr Index smoother_block = AmgHierarchy::smoother_block_rows;
 /// Largest coarsest level factored densely; a level that cannot be coarsened further and is
 /// larger than this is "solved" by smoothing sweeps instead.
 constexpr Index dense_limit = 1500;
@@ -504,6 +505,74 @@ template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a)
     return d;
 }
 
+/// The smoother's blocks coloured so that no two blocks of a colour are coupled (neither reads
+/// a row of the other): greedy, in block order, each block taking the smallest colour none of
+/// its lower-numbered neighbours has. Returns the blocks colour by colour (ascending within a
+/// colour) and where each colour starts. Depends on the pattern of A alone, so it is the same
+/// for any thread count. One pass over the entries (their block couplings, per block in
+/// parallel); the colouring itself is over the blocks, a few hundred per 10^5 rows.
+template <class Matrix>
+std::pair<std::vector<Index>, std::vector<Index>> colour_blocks(const Matrix& a)
+{
+    const Index n = a.rows, blocks = (n + smoother_block - 1) / smoother_block;
+    // reads[q]: the other blocks whose rows block q's rows read, each once.
+    std::vector<std::vector<Index>> reads(us(blocks));
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+    {
+        std::vector<Index> seen(us(blocks), -1);
+#pragma omp for schedule(dynamic, 4)
+        for (Index q = 0; q < blocks; ++q)
+        {
+            const Index end = std::min(n, (q + 1) * smoother_block);
+            for (Index p = a.offsets[us(q * smoother_block)]; p < a.offsets[us(end)]; ++p)
+            {
+                const Index other = static_cast<Index>(a.cols[us(p)]) / smoother_block;
+                if (other != q && seen[us(other)] != q)
+                {
+                    seen[us(other)] = q;
+                    reads[us(q)].push_back(other);
+                }
+            }
+        }
+    }
+    // Couplings either way: q reads o, or o reads q.
+    std::vector<std::vector<Index>> coupled(us(blocks));
+    for (Index q = 0; q < blocks; ++q)
+        for (const Index o : reads[us(q)])
+        {
+            coupled[us(q)].push_back(o);
+            coupled[us(o)].push_back(q);
+        }
+    std::vector<Index> colour(us(blocks), -1);
+    std::vector<Index> taken; // taken[c] == q: colour c is a lower neighbour's of block q
+    Index colours = 0;
+    for (Index q = 0; q < blocks; ++q)
+    {
+        for (const Index o : coupled[us(q)])
+            if (o < q)
+            {
+                const Index c = colour[us(o)];
+                if (static_cast<Index>(taken.size()) <= c)
+                    taken.resize(us(c) + 1, -1);
+                taken[us(c)] = q;
+            }
+        Index c = 0;
+        while (c < static_cast<Index>(taken.size()) && taken[us(c)] == q)
+            ++c;
+        colour[us(q)] = c;
+        colours = std::max(colours, c + 1);
+    }
+    std::vector<Index> start(us(colours) + 1, 0), order(us(blocks));
+    for (Index q = 0; q < blocks; ++q)
+        ++start[us(colour[us(q)]) + 1];
+    for (Index c = 0; c < colours; ++c)
+        start[us(c) + 1] += start[us(c)];
+    std::vector<Index> at(start.begin(), start.end() - 1);
+    for (Index q = 0; q < blocks; ++q)
+        order[us(at[us(colour[us(q)])]++)] = q;
+    return {std::move(order), std::move(start)};
+}
+
 } // namespace
 
 AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
@@ -522,9 +591,10 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
         l.inv_diag = l.a->visit([](const auto& m) { return inverse_diagonal(m); });
         l.diagonal_first = options_.diagonal_first_path &&
                            l.a->visit([](const auto& m) { return diagonal_first(m); });
+        std::tie(l.block_order, l.colour_start) =
+            l.a->visit([](const auto& m) { return colour_blocks(m); });
         const Index n = l.a->rows();
         l.res.resize(us(n));
-        l.old.resize(us(n));
         if (levels_.size() > 1)
         {
             l.x.resize(us(n));
@@ -613,8 +683,9 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     l.inv_diag = a_ref.visit([](const auto& m) { return inverse_diagonal(m); });
     l.diagonal_first = options_.diagonal_first_path &&
                        a_ref.visit([](const auto& m) { return diagonal_first(m); });
+    std::tie(l.block_order, l.colour_start) =
+        a_ref.visit([](const auto& m) { return colour_blocks(m); });
     l.res.assign(us(a.rows), 0.0);
-    l.old.assign(us(a.rows), 0.0);
     fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
     return true;
@@ -714,191 +785,170 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                                bool backward, SweepStart start) const
 {
     const Index n = a.rows;
-    const Index blocks = (n + smoother_block - 1) / smoother_block;
     const auto clock = std::chrono::steady_clock::now();
-    // One region: each thread fills and sweeps the same contiguous run of blocks, the rows the
-    // products and residuals give it (balanced_rows: about equal entries, so the PPE's lighter
-    // wall rows at the end do not unbalance the split), rounded to whole blocks. x, old and b of
-    // those rows then stay in the thread's own cache from pass to pass. Blocks handed out
-    // dynamically (as until session 10) moved them between the cores at every sweep: a V-cycle
-    // on the 2D flume's PPE took 2.9 ms against 2.2 ms on 2 threads (docs/benchmarks.md,
-    // session 11). A block's result depends only on the values before the sweep and its own
-    // rows, so the bits do not depend on which thread sweeps it.
+    const Index colours = static_cast<Index>(l.colour_start.size()) - 1;
+    // Multicolour block Gauss-Seidel: the colours one after the other (backward: in reverse),
+    // the blocks of a colour at once, each swept in place. Blocks of a colour are uncoupled, so
+    // every row reads the current values of all its columns: a true Gauss-Seidel sweep in the
+    // order colour, block, row, whatever the thread count, and the backward sweep is the exact
+    // reverse of the forward one (so V(1,1) is symmetric). Until session 13 the blocks were
+    // swept at once regardless of coupling, each reading the other blocks' values from a copy
+    // made before the sweep: choosing per entry between the copy and x made a sweep cost 2
+    // products instead of 1 (docs/benchmarks.md, session 13). Each thread takes the same share
+    // of every colour's blocks (its fraction of them, in block order), so the rows a thread
+    // writes stay near the rows the products give it (balanced_rows) and in its own cache.
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
         const auto [thread, threads] = thread_in_team();
-        auto block_at = [&](int t)
-        {
-            if (t <= 0)
-                return Index(0);
-            if (t >= threads)
-                return blocks;
-            const Index r = balanced_rows(a.offsets.data(), n, t, threads).first;
-            return std::min(blocks, (r + smoother_block / 2) / smoother_block);
-        };
-        const Index first_block = block_at(thread), last_block = block_at(thread + 1);
-        const Index fill_begin = std::min(n, first_block * smoother_block);
-        const Index fill_end = std::min(n, last_block * smoother_block);
         if (start == SweepStart::zero)
-            for (Index i = fill_begin; i < fill_end; ++i)
-            {
-                x[us(i)] = 0;
-                l.old[us(i)] = 0;
-            }
-        else if (start == SweepStart::copy_x)
-            for (Index i = fill_begin; i < fill_end; ++i)
-                l.old[us(i)] = x[us(i)];
-        // Every thread reads the other threads' old values: all must be in place.
-        if (start != SweepStart::old_ready)
         {
+            const auto [from, to] = balanced_rows(a.offsets.data(), n, thread, threads);
+            std::fill(x.begin() + from, x.begin() + to, Real(0));
 #pragma omp barrier
         }
-        for (Index k = first_block; k < last_block; ++k)
+        for (Index step = 0; step < colours; ++step)
         {
-            // The arrays' addresses are read here, inside the parallel loop: read from the
-            // enclosing frame, GCC reloaded `old` for every entry and branched around the load.
-            const Index* const offsets = a.offsets.data();
-            const ColumnIndex* const cols = a.cols.data();
-            const auto* const values = a.values.data();
-            const Real* const inv_diag = l.inv_diag.data();
-            const Real* const old = l.old.data();
-            const Real* const bs = b.data();
-            Real* const xs = x.data();
-            const Index begin = k * smoother_block;
-            const auto size = static_cast<std::uint64_t>(std::min(smoother_block, n - begin));
-            // Gauss-Seidel makes each row wait for the previous one, so the row's sum is a latency
-            // chain: four partial sums (in a fixed order, so deterministic) shorten it. The
-            // backward sweep also walks each row's entries backwards: memory is then read in one
-            // descending stream, which the hardware prefetcher follows (rows descending with
-            // entries ascending ran 5x slower on the 3D PPE). The four sums are named scalars, not
-            // an array indexed by position: an indexed array stays in memory and chains every entry
-            // through a store and a reload (the sweep ran at 3.7 products' time;
-            // docs/benchmarks.md). The source of x_j is chosen by pointer, one load per entry. The
-            // choice between this block's current values and the other blocks' old ones is
-            // unpredictable (after a flow has mixed, an eighth of the entries lie outside the row's
-            // block, irregularly): telling the compiler so makes it select by a conditional move
-            // instead of a branch, which mispredicted (docs/benchmarks.md, session 9).
-            auto source = [&](Index j) ISPH_INLINE_LAMBDA
+            const Index c = backward ? colours - 1 - step : step;
+            const Index colour_first = l.colour_start[us(c)];
+            const Index count = l.colour_start[us(c) + 1] - colour_first;
+            const Index mine_begin = colour_first + count * thread / threads;
+            const Index mine_end = colour_first + count * (thread + 1) / threads;
+            for (Index e = mine_begin; e < mine_end; ++e)
             {
-                return __builtin_expect_with_probability(
-                           static_cast<std::uint64_t>(j - begin) < size, 1, 0.5)
-                           ? xs
-                           : old;
-            };
-            auto term = [&](Index i, Index p)
-            {
-                const Index j = cols[p];
-                return j == i ? Real(0) : values[p] * source(j)[j];
-            };
-            auto row = [&](Index i, bool descending)
-            {
-                Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
-                const Index first = offsets[i], last = offsets[i + 1];
-                if (descending)
+                const Index k = l.block_order[us(backward ? mine_end - 1 - (e - mine_begin) : e)];
+                // The arrays' addresses are read here, inside the parallel loop: read from the
+                // enclosing frame, GCC reloaded them for every entry.
+                const Index* const offsets = a.offsets.data();
+                const ColumnIndex* const cols = a.cols.data();
+                const auto* const values = a.values.data();
+                const Real* const inv_diag = l.inv_diag.data();
+                const Real* const bs = b.data();
+                Real* const xs = x.data();
+                const Index begin = k * smoother_block;
+                const Index size = std::min(smoother_block, n - begin);
+                // Four partial sums (in a fixed order, so deterministic) shorten each row's chain
+                // of additions. The backward sweep also walks each row's entries backwards: memory
+                // is then read in one descending stream, which the hardware prefetcher follows
+                // (rows descending with entries ascending ran 5x slower on the 3D PPE). The four
+                // sums are named scalars, not an array indexed by position: an indexed array stays
+                // in memory and chains every entry through a store and a reload (the sweep ran
+                // at 3.7 products' time; docs/benchmarks.md).
+                auto term = [&](Index i, Index p)
                 {
-                    Index p = last - 1;
-                    for (; p - 3 >= first; p -= 4)
-                    {
-                        s0 -= term(i, p);
-                        s1 -= term(i, p - 1);
-                        s2 -= term(i, p - 2);
-                        s3 -= term(i, p - 3);
-                    }
-                    for (; p >= first; --p)
-                        s0 -= term(i, p);
-                }
-                else
+                    const Index j = cols[p];
+                    return j == i ? Real(0) : values[p] * xs[j];
+                };
+                auto row = [&](Index i, bool descending)
                 {
-                    Index p = first;
-                    for (; p + 4 <= last; p += 4)
+                    Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
+                    const Index first = offsets[i], last = offsets[i + 1];
+                    if (descending)
                     {
-                        s0 -= term(i, p);
-                        s1 -= term(i, p + 1);
-                        s2 -= term(i, p + 2);
-                        s3 -= term(i, p + 3);
-                    }
-                    for (; p < last; ++p)
-                        s0 -= term(i, p);
-                }
-                xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
-            };
-            // Rows whose diagonal is their first entry (the PPE assembles them so): the same sums
-            // without the diagonal's test, each entry in the same partial sum as in row(), which
-            // adds an exact 0 for the diagonal, so the bits are the same. The test and select per
-            // entry cost a sixth of a V-cycle on the PPE in single precision, a tenth in double
-            // (docs/benchmarks.md, session 8).
-            auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
-            { return values[p] * source(cols[p])[cols[p]]; };
-            auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
-            {
-                Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
-                const Index first = offsets[i], last = offsets[i + 1];
-                if (descending)
-                {
-                    Index p = last - 1;
-                    for (; p - 3 > first; p -= 4)
-                    {
-                        s0 -= off_diagonal(p);
-                        s1 -= off_diagonal(p - 1);
-                        s2 -= off_diagonal(p - 2);
-                        s3 -= off_diagonal(p - 3);
-                    }
-                    if (p - 3 == first) // row()'s last group: p, p-1, p-2 and the diagonal
-                    {
-                        s0 -= off_diagonal(p);
-                        s1 -= off_diagonal(p - 1);
-                        s2 -= off_diagonal(p - 2);
+                        Index p = last - 1;
+                        for (; p - 3 >= first; p -= 4)
+                        {
+                            s0 -= term(i, p);
+                            s1 -= term(i, p - 1);
+                            s2 -= term(i, p - 2);
+                            s3 -= term(i, p - 3);
+                        }
+                        for (; p >= first; --p)
+                            s0 -= term(i, p);
                     }
                     else
-                        for (; p > first; --p)
-                            s0 -= off_diagonal(p);
-                }
-                else if (last - first >= 4) // row()'s first group: the diagonal, then s1, s2, s3
-                {
-                    s1 -= off_diagonal(first + 1);
-                    s2 -= off_diagonal(first + 2);
-                    s3 -= off_diagonal(first + 3);
-                    Index p = first + 4;
-                    for (; p + 4 <= last; p += 4)
                     {
-                        s0 -= off_diagonal(p);
-                        s1 -= off_diagonal(p + 1);
-                        s2 -= off_diagonal(p + 2);
-                        s3 -= off_diagonal(p + 3);
+                        Index p = first;
+                        for (; p + 4 <= last; p += 4)
+                        {
+                            s0 -= term(i, p);
+                            s1 -= term(i, p + 1);
+                            s2 -= term(i, p + 2);
+                            s3 -= term(i, p + 3);
+                        }
+                        for (; p < last; ++p)
+                            s0 -= term(i, p);
                     }
-                    for (; p < last; ++p)
-                        s0 -= off_diagonal(p);
+                    xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
+                };
+                // Rows whose diagonal is their first entry (the PPE assembles them so): the same
+                // sums without the diagonal's test, each entry in the same partial sum as in row(),
+                // which adds an exact 0 for the diagonal, so the bits are the same. The test and
+                // select per entry cost a sixth of a V-cycle on the PPE in single precision, a
+                // tenth in double (docs/benchmarks.md, session 8).
+                auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
+                { return values[p] * xs[cols[p]]; };
+                auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA
+                {
+                    Real s0 = bs[i], s1 = 0, s2 = 0, s3 = 0;
+                    const Index first = offsets[i], last = offsets[i + 1];
+                    if (descending)
+                    {
+                        Index p = last - 1;
+                        for (; p - 3 > first; p -= 4)
+                        {
+                            s0 -= off_diagonal(p);
+                            s1 -= off_diagonal(p - 1);
+                            s2 -= off_diagonal(p - 2);
+                            s3 -= off_diagonal(p - 3);
+                        }
+                        if (p - 3 == first) // row()'s last group: p, p-1, p-2 and the diagonal
+                        {
+                            s0 -= off_diagonal(p);
+                            s1 -= off_diagonal(p - 1);
+                            s2 -= off_diagonal(p - 2);
+                        }
+                        else
+                            for (; p > first; --p)
+                                s0 -= off_diagonal(p);
+                    }
+                    else if (last - first >=
+                             4) // row()'s first group: the diagonal, then s1, s2, s3
+                    {
+                        s1 -= off_diagonal(first + 1);
+                        s2 -= off_diagonal(first + 2);
+                        s3 -= off_diagonal(first + 3);
+                        Index p = first + 4;
+                        for (; p + 4 <= last; p += 4)
+                        {
+                            s0 -= off_diagonal(p);
+                            s1 -= off_diagonal(p + 1);
+                            s2 -= off_diagonal(p + 2);
+                            s3 -= off_diagonal(p + 3);
+                        }
+                        for (; p < last; ++p)
+                            s0 -= off_diagonal(p);
+                    }
+                    else
+                        for (Index p = first + 1; p < last; ++p)
+                            s0 -= off_diagonal(p);
+                    xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
+                };
+                const Index end = begin + size;
+                if (l.diagonal_first)
+                {
+                    if (backward)
+                        for (Index i = end - 1; i >= begin; --i)
+                            row_diagonal_first(i, true);
+                    else
+                        for (Index i = begin; i < end; ++i)
+                            row_diagonal_first(i, false);
                 }
-                else
-                    for (Index p = first + 1; p < last; ++p)
-                        s0 -= off_diagonal(p);
-                xs[i] = ((s0 + s1) + (s2 + s3)) * inv_diag[i];
-            };
-            const Index end = begin + static_cast<Index>(size);
-            if (l.diagonal_first)
-            {
-                if (backward)
+                else if (backward)
                     for (Index i = end - 1; i >= begin; --i)
-                        row_diagonal_first(i, true);
+                        row(i, true);
                 else
                     for (Index i = begin; i < end; ++i)
-                        row_diagonal_first(i, false);
+                        row(i, false);
             }
-            else if (backward)
-                for (Index i = end - 1; i >= begin; --i)
-                    row(i, true);
-            else
-                for (Index i = begin; i < end; ++i)
-                    row(i, false);
+            // The next colour reads what this one wrote.
+#pragma omp barrier
         }
     }
-    // A product's bytes, plus b and 1/a_ii read and the copy of x into old (read + write; with
-    // old_ready the pass that wrote x counted it).
+    // A product's bytes, plus b and 1/a_ii read (and x written first for a start from zero).
     traffic_.seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
-    traffic_.bytes += product_bytes(a) + static_cast<double>(n) *
-                                             (start == SweepStart::old_ready ? 2 : 4) *
-                                             sizeof(Real);
+    traffic_.bytes += product_bytes(a) +
+                      static_cast<double>(n) * (start == SweepStart::zero ? 3 : 2) * sizeof(Real);
 }
 
 void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
@@ -911,11 +961,11 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
             solve_coarse(b, x);
         else
             for (int s = 0; s < fallback_sweeps; ++s)
-                smooth(l, b, x, s % 2 == 1, s == 0 ? SweepStart::zero : SweepStart::copy_x);
+                smooth(l, b, x, s % 2 == 1, s == 0 ? SweepStart::zero : SweepStart::as_is);
         return;
     }
     for (int s = 0; s < options_.pre_sweeps; ++s)
-        smooth(l, b, x, false, s == 0 ? SweepStart::zero : SweepStart::copy_x);
+        smooth(l, b, x, false, s == 0 ? SweepStart::zero : SweepStart::as_is);
     const Level& c = levels_[k + 1];
     if (options_.pre_sweeps == 0)
     {
@@ -924,25 +974,19 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
         // fewer per level and cycle).
         multiply(l.r, b, c.b, traffic_);
         cycle(k + 1, c.b, c.x);
-        if (options_.post_sweeps > 0)
-            multiply_copy(l.p, c.x, x, l.old, traffic_);
-        else
-            multiply(l.p, c.x, x, traffic_);
+        multiply(l.p, c.x, x, traffic_);
     }
     else
     {
         // Fused passes, the same bits as a product followed by a vector loop: res = b - A x,
-        // and x += P e_c together with the post-smoother's copy of x (one pass over x, not
-        // three).
+        // and x += P e_c.
         residual(*l.a, b, x, l.res, traffic_);
         multiply(l.r, l.res, c.b, traffic_);
         cycle(k + 1, c.b, c.x);
-        multiply_add(l.p, c.x, x,
-                     options_.post_sweeps > 0 ? std::span<Real>(l.old) : std::span<Real>(),
-                     traffic_);
+        multiply_add(l.p, c.x, x, std::span<Real>(), traffic_);
     }
     for (int s = 0; s < options_.post_sweeps; ++s)
-        smooth(l, b, x, true, s == 0 ? SweepStart::old_ready : SweepStart::copy_x);
+        smooth(l, b, x, true, SweepStart::as_is);
 }
 
 void AmgHierarchy::apply(ConstVector r, Vector z) const

@@ -10,8 +10,9 @@
 //  - Debian's hypre is built without threads (one core on one process) and needs MPI initialised
 //    even in a serial run (OpenMPI singleton start-up, leak reports under AddressSanitizer).
 // Every step here is either sequential (strength graph, aggregation, transposes, dense coarse LU)
-// or computes each output row on one thread in a fixed order (products, smoothers with fixed
-// blocks), so the hierarchy and every apply are thread-count independent.
+// or computes each output row on one thread in a fixed order (products; the smoother's blocks,
+// coloured by the matrix's pattern so that the blocks of a colour are uncoupled), so the
+// hierarchy and every apply are thread-count independent.
 #pragma once
 
 #include "isph/linsolve/csr_matrix.hpp"
@@ -36,10 +37,10 @@ struct AmgOptions
     /// Prolongator truncation: entries of a row of P below this times the row's largest |p_ij|
     /// are dropped and the rest rescaled to keep the row sum (0 keeps P whole).
     Real truncation = 0.1;
-    /// Block Gauss-Seidel sweeps before the coarse correction (forward order) and after it
-    /// (backward order). None before and two after: with x = 0 the residual is b itself, so a
-    /// cycle makes one pass over each level's matrix fewer than with one sweep each side. In the
-    /// 2D dam break (dp 0.01 m, 0-0.6 s) it took 1.5 % fewer BiCGSTAB iterations and 22 % less
+    /// Gauss-Seidel sweeps before the coarse correction (forward order) and after it (backward
+    /// order, the exact reverse). None before and two after: with x = 0 the residual is b itself,
+    /// so a cycle makes one pass over each level's matrix fewer than with one sweep each side. In
+    /// the 2D dam break (dp 0.01 m, 0-0.6 s) it took 1.5 % fewer BiCGSTAB iterations and 22 % less
     /// solve time than the symmetric 1 + 1 (replayed systems: 2 % more iterations;
     /// docs/benchmarks.md, session 12). CG needs the symmetric cycle
     /// (pre_sweeps == post_sweeps, see symmetric()), which solve() builds for itself.
@@ -91,6 +92,15 @@ public:
     bool symmetric() const { return options_.pre_sweeps == options_.post_sweeps; }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
     CsrMatrixRef level_operator(int k) const { return *levels_.at(static_cast<std::size_t>(k)).a; }
+    /// Rows per block of the smoother (block q holds rows q * smoother_block_rows onwards).
+    static constexpr Index smoother_block_rows = 512;
+    /// The smoother's order on level k: the blocks colour by colour, and where each colour starts
+    /// in that list (colour c is entries [start[c], start[c + 1])). For tests and diagnostics.
+    std::pair<std::vector<Index>, std::vector<Index>> smoother_colours(int k) const
+    {
+        const Level& l = levels_.at(static_cast<std::size_t>(k));
+        return {l.block_order, l.colour_start};
+    }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;
     /// Sum of the non-zeros of all levels over those of A.
@@ -106,18 +116,19 @@ private:
         std::optional<CsrMatrixRef> a; ///< operator of this level (always set)
         std::vector<Real> inv_diag;    ///< 1 / a_ii (1 where a_ii is zero or not finite)
         bool diagonal_first = false;   ///< every row's first entry is its diagonal
-        CsrMatrix p;                   ///< prolongation to this level from the next coarser
-        CsrMatrix r;                   ///< restriction P^T
-        mutable std::vector<Real> x, b, res, old;
+        /// The smoother's blocks of rows, colour by colour (blocks of a colour ascending), and
+        /// where each colour starts in that list: no two blocks of a colour are coupled.
+        std::vector<Index> block_order, colour_start;
+        CsrMatrix p; ///< prolongation to this level from the next coarser
+        CsrMatrix r; ///< restriction P^T
+        mutable std::vector<Real> x, b, res;
     };
 
-    /// What a sweep starts from: x as it is (copied into old first), x = 0, or x as it is with
-    /// old already holding a copy (written by the pass that last changed x).
+    /// What a sweep starts from: x as it is, or x = 0.
     enum class SweepStart
     {
-        copy_x,
-        zero,
-        old_ready
+        as_is,
+        zero
     };
     void smooth(const Level& l, std::span<const Real> b, std::span<Real> x, bool backward,
                 SweepStart start) const;

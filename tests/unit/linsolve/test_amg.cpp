@@ -6,6 +6,7 @@
 #include "isph/linsolve/solver.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -417,4 +418,116 @@ TEST(Amg, CycleWithOneSweepEachSideIsSymmetricAndTheDefaultIsNot)
     {
         EXPECT_NE(std::string(e.what()).find("pre_sweeps"), std::string::npos) << e.what();
     }
+}
+
+TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
+{
+    // The smoother sweeps its blocks of rows colour by colour, the blocks of a colour at once:
+    // no two blocks of a colour may be coupled, and the sweep must then be the serial
+    // Gauss-Seidel sweep in the order colour, block, row (backward: the exact reverse). The 5-point
+    // Laplacian on 100 x 100 nodes, with symmetric long-range couplings added (row i with row
+    // i + 3 331 for every 97th i) so that the blocks need more than two colours. One level
+    // (max_levels = 1, too large for the dense solve), so an apply is the fallback's 20
+    // alternating sweeps from zero.
+    CsrMatrix a;
+    {
+        const CsrMatrix grid = interior_laplacian(101);
+        const Index n = grid.rows;
+        std::vector<std::vector<std::pair<Index, Real>>> rows(static_cast<std::size_t>(n));
+        for (Index i = 0; i < n; ++i)
+            for (Index p = grid.offsets[i]; p < grid.offsets[i + 1]; ++p)
+                rows[static_cast<std::size_t>(i)].emplace_back(grid.cols[p], grid.values[p]);
+        for (Index i = 0; i + 3331 < n; i += 97)
+        {
+            rows[static_cast<std::size_t>(i)].emplace_back(i + 3331, -0.25);
+            rows[static_cast<std::size_t>(i)].front().second += 0.25;
+            rows[static_cast<std::size_t>(i + 3331)].emplace_back(i, -0.25);
+            rows[static_cast<std::size_t>(i + 3331)].front().second += 0.25;
+        }
+        a.rows = a.columns = n;
+        for (const auto& r : rows)
+        {
+            for (const auto& [c, v] : r)
+            {
+                a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(c));
+                a.values.push_back(v);
+            }
+            a.offsets.push_back(a.nonzeros());
+        }
+    }
+    const auto n = static_cast<std::size_t>(a.rows);
+    std::vector<Real> b(n);
+    std::uint32_t state = 11;
+    for (auto& v : b)
+    {
+        state = state * 1664525u + 1013904223u;
+        v = static_cast<Real>(state >> 8) / static_cast<Real>(1u << 24) - 0.5;
+    }
+    isph::linsolve::AmgOptions one_level;
+    one_level.max_levels = 1;
+    std::vector<Real> first;
+    for (const int threads : {1, 2, 3})
+    {
+        omp_set_num_threads(threads);
+        const isph::linsolve::AmgHierarchy h(a, one_level);
+        ASSERT_EQ(h.levels(), 1);
+        const auto [order, start] = h.smoother_colours(0);
+        const Index block = isph::linsolve::AmgHierarchy::smoother_block_rows;
+        const Index blocks = (a.rows + block - 1) / block;
+        ASSERT_EQ(static_cast<Index>(order.size()), blocks);
+        EXPECT_GE(start.size(), 4u) << "at least three colours";
+        // Uncoupled within a colour.
+        std::vector<Index> colour(static_cast<std::size_t>(blocks), -1);
+        for (std::size_t c = 0; c + 1 < start.size(); ++c)
+            for (Index e = start[c]; e < start[c + 1]; ++e)
+                colour[static_cast<std::size_t>(order[static_cast<std::size_t>(e)])] =
+                    static_cast<Index>(c);
+        for (Index i = 0; i < a.rows; ++i)
+            for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
+            {
+                if (a.cols[p] / block != i / block)
+                {
+                    ASSERT_NE(colour[static_cast<std::size_t>(i / block)],
+                              colour[static_cast<std::size_t>(a.cols[p] / block)])
+                        << "rows " << i << " and " << a.cols[p];
+                }
+            }
+        // The serial reference: rows in colour order, each updated from the current values.
+        std::vector<Index> forward;
+        for (const Index q : order)
+            for (Index i = q * block; i < std::min(a.rows, (q + 1) * block); ++i)
+                forward.push_back(i);
+        std::vector<Real> expected(n, 0.0);
+        for (int sweep = 0; sweep < 20; ++sweep)
+            for (std::size_t s = 0; s < forward.size(); ++s)
+            {
+                const Index i = sweep % 2 == 1 ? forward[forward.size() - 1 - s] : forward[s];
+                Real sum = b[static_cast<std::size_t>(i)], diagonal = 0;
+                for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
+                    if (a.cols[p] == i)
+                        diagonal = a.values[p];
+                    else
+                        sum -= a.values[p] * expected[static_cast<std::size_t>(a.cols[p])];
+                expected[static_cast<std::size_t>(i)] = sum / diagonal;
+            }
+        std::vector<Real> z(n);
+        h.apply(b, z);
+        // Only the order of the additions in a row differs (four partial sums against one), and
+        // the division by a_ii against the multiplication by its inverse: a few roundings of
+        // |b_i| + sum |a_ij x_j| <= 2 |a_ii x| max per update, so 1e-13 relative to max |x| per
+        // sweep, which the contracting sweeps do not amplify; 20 sweeps: 2e-12.
+        Real scale = 0, worst = 0;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+            scale = std::max(scale, std::abs(expected[i]));
+            worst = std::max(worst, std::abs(z[i] - expected[i]));
+        }
+        EXPECT_LT(worst, 2e-12 * scale) << threads << " threads";
+        EXPECT_GT(scale, 0.1); // moved from zero: max |b_i| / a_ii is about 0.5 / 4.5
+        if (threads == 1)
+            first = z;
+        else
+            EXPECT_EQ(z, first) << threads << " threads against 1";
+    }
+    omp_set_num_threads(2);
 }
