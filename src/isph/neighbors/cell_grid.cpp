@@ -234,11 +234,25 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
         for (Index q = begin; q < end; ++q)
         {
             const Index self = skip_self_offset >= 0 ? q + skip_self_offset : -1;
-            const Index k = grid.collect_near(queries[static_cast<size_t>(q)], radius, self, found);
+            // Straight into the share while all candidates fit (the usual case), else into
+            // `found` and from there into the share's end and the overflow blocks. Collected
+            // and copied every time, the copy was 1.5 % of the 2D dam break's run (session 13).
+            bool direct = false;
+            const Index k =
+                grid.collect_near_into(queries[static_cast<size_t>(q)], radius, self,
+                                       [&](Index bound)
+                                       {
+                                           direct = count + static_cast<size_t>(bound) <= own_size;
+                                           if (direct)
+                                               return own + count;
+                                           if (found.size() < static_cast<size_t>(bound))
+                                               found.resize(static_cast<size_t>(bound));
+                                           return found.data();
+                                       });
             const auto ku = static_cast<size_t>(k);
-            if (count + ku <= own_size)
+            if (!direct && count + ku <= own_size)
                 std::copy(found.begin(), found.begin() + k, own + count);
-            else
+            else if (!direct)
                 for (size_t e = 0; e < ku; ++e)
                 {
                     if (count + e < own_size)

@@ -101,6 +101,20 @@ public:
     Index collect_near(const Vec<Dim>& x, Real radius, Index skip,
                        std::vector<std::int32_t>& out) const
     {
+        return collect_near_into(x, radius, skip,
+                                 [&out](Index bound)
+                                 {
+                                     if (out.size() < static_cast<std::size_t>(bound))
+                                         out.resize(static_cast<std::size_t>(bound));
+                                     return out.data();
+                                 });
+    }
+    /// The same, written where reserve(bound) says: a pointer with room for `bound` entries, the
+    /// candidates of the cells (the list builder passes its own storage when the bound fits, so
+    /// the neighbours are written once, not collected and copied).
+    template <class Reserve>
+    Index collect_near_into(const Vec<Dim>& x, Real radius, Index skip, Reserve&& reserve) const
+    {
         std::array<Index, 3> c{0, 0, 0};
         for (int d = 0; d < Dim; ++d)
             c[d] = clamp_coordinate(x[d], d);
@@ -130,9 +144,7 @@ public:
                 ++runs;
             }
         }
-        if (out.size() < static_cast<std::size_t>(bound))
-            out.resize(static_cast<std::size_t>(bound));
-        std::int32_t* const dst = out.data();
+        std::int32_t* const dst = reserve(bound);
         const Index* const binned = binned_.data();
         const Vec<Dim>* const points = points_.data();
         Index count = 0;
