@@ -794,9 +794,9 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     // reverse of the forward one (so V(1,1) is symmetric). Until session 13 the blocks were
     // swept at once regardless of coupling, each reading the other blocks' values from a copy
     // made before the sweep: choosing per entry between the copy and x made a sweep cost 2
-    // products instead of 1 (docs/benchmarks.md, session 13). Each thread takes the same share
-    // of every colour's blocks (its fraction of them, in block order), so the rows a thread
-    // writes stay near the rows the products give it (balanced_rows) and in its own cache.
+    // products instead of 1 on one thread (docs/benchmarks.md, session 13). Each thread takes the
+    // same share of every colour's blocks (its fraction of them, in block order), so the rows a
+    // thread writes stay near the rows the products give it (balanced_rows) and in its own cache.
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
         const auto [thread, threads] = thread_in_team();
@@ -901,8 +901,8 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                             for (; p > first; --p)
                                 s0 -= off_diagonal(p);
                     }
-                    else if (last - first >=
-                             4) // row()'s first group: the diagonal, then s1, s2, s3
+                    // row()'s first group: the diagonal, then s1, s2, s3
+                    else if (last - first >= 4)
                     {
                         s1 -= off_diagonal(first + 1);
                         s2 -= off_diagonal(first + 2);
@@ -983,7 +983,7 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
         residual(*l.a, b, x, l.res, traffic_);
         multiply(l.r, l.res, c.b, traffic_);
         cycle(k + 1, c.b, c.x);
-        multiply_add(l.p, c.x, x, std::span<Real>(), traffic_);
+        multiply_add(l.p, c.x, x, traffic_);
     }
     for (int s = 0; s < options_.post_sweeps; ++s)
         smooth(l, b, x, true, SweepStart::as_is);

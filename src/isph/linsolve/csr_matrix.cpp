@@ -124,49 +124,12 @@ void residual(const BasicCsrMatrix<Value>& a, std::span<const Real> b, std::span
 
 template <class Value>
 void multiply_add(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
-                  std::span<Real> copy, MatrixTraffic& traffic)
+                  MatrixTraffic& traffic)
 {
     check_product_shape("multiply_add", a, x.size(), y.size());
-    if (!copy.empty() && copy.size() != y.size())
-        throw InputError("csr multiply_add: y has " + std::to_string(y.size()) +
-                         " entries, its copy " + std::to_string(copy.size()));
     const auto start = std::chrono::steady_clock::now();
     Real* const ys = y.data();
-    if (copy.empty())
-        for_each_row_product(a, x, [ys](Index r, Real ax) { ys[r] += ax; });
-    else
-    {
-        Real* const cs = copy.data();
-        for_each_row_product(a, x,
-                             [ys, cs](Index r, Real ax)
-                             {
-                                 ys[r] += ax;
-                                 cs[r] = ys[r];
-                             });
-    }
-    traffic.seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    traffic.bytes +=
-        product_bytes(a) + static_cast<double>(a.rows) * sizeof(Real) * (copy.empty() ? 1 : 2);
-}
-
-template <class Value>
-void multiply_copy(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
-                   std::span<Real> copy, MatrixTraffic& traffic)
-{
-    check_product_shape("multiply_copy", a, x.size(), y.size());
-    if (copy.size() != y.size())
-        throw InputError("csr multiply_copy: y has " + std::to_string(y.size()) +
-                         " entries, its copy " + std::to_string(copy.size()));
-    const auto start = std::chrono::steady_clock::now();
-    Real* const ys = y.data();
-    Real* const cs = copy.data();
-    for_each_row_product(a, x,
-                         [ys, cs](Index r, Real ax)
-                         {
-                             ys[r] = ax;
-                             cs[r] = ax;
-                         });
+    for_each_row_product(a, x, [ys](Index r, Real ax) { ys[r] += ax; });
     traffic.seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     traffic.bytes += product_bytes(a) + static_cast<double>(a.rows) * sizeof(Real);
@@ -223,12 +186,8 @@ template void residual(const CsrMatrix&, std::span<const Real>, std::span<const 
 template void residual(const CsrMatrixSingle&, std::span<const Real>, std::span<const Real>,
                        std::span<Real>, MatrixTraffic&);
 template void multiply_add(const CsrMatrix&, std::span<const Real>, std::span<Real>,
-                           std::span<Real>, MatrixTraffic&);
+                           MatrixTraffic&);
 template void multiply_add(const CsrMatrixSingle&, std::span<const Real>, std::span<Real>,
-                           std::span<Real>, MatrixTraffic&);
-template void multiply_copy(const CsrMatrix&, std::span<const Real>, std::span<Real>,
-                            std::span<Real>, MatrixTraffic&);
-template void multiply_copy(const CsrMatrixSingle&, std::span<const Real>, std::span<Real>,
-                            std::span<Real>, MatrixTraffic&);
+                           MatrixTraffic&);
 
 } // namespace isph::linsolve

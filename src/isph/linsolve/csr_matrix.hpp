@@ -142,18 +142,11 @@ void residual(const BasicCsrMatrix<Value>& a, std::span<const Real> b, std::span
 void residual(CsrMatrixRef a, std::span<const Real> b, std::span<const Real> x, std::span<Real> r,
               MatrixTraffic& traffic);
 
-/// y += A x in one pass (the bits of multiply into a temporary, then y += it); if `copy` is not
-/// empty, it receives the updated y as well (one pass for an update and its copy; the AMG
-/// smoother used it for its copy of x until session 13).
+/// y += A x in one pass (the bits of multiply into a temporary, then y += it), with its time
+/// and bytes added to traffic.
 template <class Value>
 void multiply_add(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
-                  std::span<Real> copy, MatrixTraffic& traffic);
-
-/// y = A x and copy = y in one pass, with its time and bytes added to traffic (the AMG's
-/// prolongation with the smoother's copy of x until session 13; the smoother needs no copy now).
-template <class Value>
-void multiply_copy(const BasicCsrMatrix<Value>& a, std::span<const Real> x, std::span<Real> y,
-                   std::span<Real> copy, MatrixTraffic& traffic);
+                  MatrixTraffic& traffic);
 
 /// The same matrix with its values converted to To (exact from float to double).
 template <class To, class From> BasicCsrMatrix<To> convert_values(const BasicCsrMatrix<From>& a)

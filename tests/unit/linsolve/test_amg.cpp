@@ -492,37 +492,55 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
                         << "rows " << i << " and " << a.cols[p];
                 }
             }
-        // The serial reference: rows in colour order, each updated from the current values.
-        std::vector<Index> forward;
+        // The serial reference: rows in the given order, each updated from the current values;
+        // 20 sweeps from zero, alternating forward and backward, as the fallback does.
+        auto gauss_seidel = [&](const std::vector<Index>& forward)
+        {
+            std::vector<Real> xs(n, 0.0);
+            for (int sweep = 0; sweep < 20; ++sweep)
+                for (std::size_t s = 0; s < forward.size(); ++s)
+                {
+                    const Index i = sweep % 2 == 1 ? forward[forward.size() - 1 - s] : forward[s];
+                    Real sum = b[static_cast<std::size_t>(i)], diagonal = 0;
+                    for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
+                        if (a.cols[p] == i)
+                            diagonal = a.values[p];
+                        else
+                            sum -= a.values[p] * xs[static_cast<std::size_t>(a.cols[p])];
+                    xs[static_cast<std::size_t>(i)] = sum / diagonal;
+                }
+            return xs;
+        };
+        std::vector<Index> colour_order, row_order;
         for (const Index q : order)
             for (Index i = q * block; i < std::min(a.rows, (q + 1) * block); ++i)
-                forward.push_back(i);
-        std::vector<Real> expected(n, 0.0);
-        for (int sweep = 0; sweep < 20; ++sweep)
-            for (std::size_t s = 0; s < forward.size(); ++s)
-            {
-                const Index i = sweep % 2 == 1 ? forward[forward.size() - 1 - s] : forward[s];
-                Real sum = b[static_cast<std::size_t>(i)], diagonal = 0;
-                for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
-                    if (a.cols[p] == i)
-                        diagonal = a.values[p];
-                    else
-                        sum -= a.values[p] * expected[static_cast<std::size_t>(a.cols[p])];
-                expected[static_cast<std::size_t>(i)] = sum / diagonal;
-            }
+                colour_order.push_back(i);
+        for (Index i = 0; i < a.rows; ++i)
+            row_order.push_back(i);
+        const std::vector<Real> expected = gauss_seidel(colour_order);
+        const std::vector<Real> in_row_order = gauss_seidel(row_order);
         std::vector<Real> z(n);
         h.apply(b, z);
-        // Only the order of the additions in a row differs (four partial sums against one), and
-        // the division by a_ii against the multiplication by its inverse: a few roundings of
-        // |b_i| + sum |a_ij x_j| <= 2 |a_ii x| max per update, so 1e-13 relative to max |x| per
-        // sweep, which the contracting sweeps do not amplify; 20 sweeps: 2e-12.
-        Real scale = 0, worst = 0;
-        for (std::size_t i = 0; i < n; ++i)
+        auto largest_difference = [&](const std::vector<Real>& u)
         {
-            scale = std::max(scale, std::abs(expected[i]));
-            worst = std::max(worst, std::abs(z[i] - expected[i]));
-        }
-        EXPECT_LT(worst, 2e-12 * scale) << threads << " threads";
+            Real worst = 0;
+            for (std::size_t i = 0; i < n; ++i)
+                worst = std::max(worst, std::abs(u[i] - expected[i]));
+            return worst;
+        };
+        Real scale = 0;
+        for (const Real v : expected)
+            scale = std::max(scale, std::abs(v));
+        // Only the rounding differs: four partial sums of a row against one, and the product with
+        // 1/a_ii against the division. Each update rounds a few terms whose magnitudes add to at
+        // most 2 |a_ii| max |x| (diagonal dominance), so it differs by a few eps of max |x|, and
+        // the sweeps, contractions, carry such differences without growing them: 20 sweeps of
+        // about 5 eps each are 2e-14 of max |x|; 1e-13 allows that. Measured: 3.3e-16 (1.5 eps).
+        EXPECT_LT(largest_difference(z), 1e-13 * scale) << threads << " threads";
+        // The check can fail: the same sweeps in plain row order (another Gauss-Seidel order, not
+        // converged after 20 sweeps) end far from the colour order's iterate (measured 6.4e-2
+        // of max |x|).
+        EXPECT_GT(largest_difference(in_row_order), 1e-4 * scale);
         EXPECT_GT(scale, 0.1); // moved from zero: max |b_i| / a_ii is about 0.5 / 4.5
         if (threads == 1)
             first = z;

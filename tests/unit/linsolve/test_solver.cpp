@@ -188,7 +188,7 @@ TEST(CsrMultiply, MatchesDenseReferenceOnRandomSparseMatrix)
 
 TEST(CsrMultiply, FusedResidualAndMultiplyAddGiveTheBitsOfProductThenLoopOnAnyThreadCount)
 {
-    // residual(), multiply_add() and multiply_copy() fuse a product with a vector loop; both must
+    // residual() and multiply_add() fuse a product with a vector loop; both must
     // give exactly the bits of multiply() followed by that loop, and the work-balanced split of the
     // rows must not depend on the thread count. Rows of 0 to 60 entries, long ones clustered at the
     // start (an uneven split by rows), in double and single precision.
@@ -229,20 +229,13 @@ TEST(CsrMultiply, FusedResidualAndMultiplyAddGiveTheBitsOfProductThenLoopOnAnyTh
             EXPECT_EQ(product, ax) << threads;
             std::vector<Real> r(static_cast<std::size_t>(rows));
             isph::linsolve::residual(m, b, x, r, traffic);
-            std::vector<Real> y = y0, copy(static_cast<std::size_t>(rows), 7.0), y_plain = y0;
-            isph::linsolve::multiply_add(m, x, y, copy, traffic);
-            isph::linsolve::multiply_add(m, x, y_plain, {}, traffic);
-            std::vector<Real> set = y0, set_copy(static_cast<std::size_t>(rows), 7.0);
-            isph::linsolve::multiply_copy(m, x, set, set_copy, traffic);
+            std::vector<Real> y = y0;
+            isph::linsolve::multiply_add(m, x, y, traffic);
             for (Index i = 0; i < rows; ++i)
             {
                 const auto u = static_cast<std::size_t>(i);
                 ASSERT_EQ(r[u], b[u] - ax[u]) << threads << " threads, row " << i;
                 ASSERT_EQ(y[u], y0[u] + ax[u]) << threads << " threads, row " << i;
-                ASSERT_EQ(copy[u], y[u]) << threads << " threads, row " << i;
-                ASSERT_EQ(y_plain[u], y[u]) << threads << " threads, row " << i;
-                ASSERT_EQ(set[u], ax[u]) << threads << " threads, row " << i;
-                ASSERT_EQ(set_copy[u], ax[u]) << threads << " threads, row " << i;
             }
             EXPECT_GT(traffic.bytes, 0.0);
         }
@@ -250,9 +243,8 @@ TEST(CsrMultiply, FusedResidualAndMultiplyAddGiveTheBitsOfProductThenLoopOnAnyTh
             r(static_cast<std::size_t>(rows));
         isph::linsolve::MatrixTraffic traffic;
         EXPECT_THROW(isph::linsolve::residual(m, short_b, x, r, traffic), isph::InputError);
-        std::vector<Real> y = y0, short_copy(3);
-        EXPECT_THROW(isph::linsolve::multiply_add(m, x, y, short_copy, traffic), isph::InputError);
-        EXPECT_THROW(isph::linsolve::multiply_copy(m, x, y, short_copy, traffic), isph::InputError);
+        std::vector<Real> short_y(static_cast<std::size_t>(rows - 1));
+        EXPECT_THROW(isph::linsolve::multiply_add(m, x, short_y, traffic), isph::InputError);
     };
     check(a);
     check(single);
