@@ -158,6 +158,16 @@ def sh(cmd, cwd=None, strip=True):
 # Machine and source description
 
 
+def transparent_huge_pages():
+    """The kernel's transparent-huge-page mode (the bracketed word), or "unknown"."""
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as f:
+            text = f.read()
+        return text[text.index("[") + 1:text.index("]")] or "unknown"
+    except (OSError, ValueError):
+        return "unknown"
+
+
 def machine_info():
     info = {"nproc": None, "model_name": None, "mem_total_bytes": None, "l3_cache_bytes": None}
     info["nproc"] = int(sh(["nproc"]) or os.cpu_count() or 0)
@@ -212,11 +222,22 @@ def run_env():
     """Environment of the measured processes: ours, with OMP_WAIT_POLICY if --omp-wait-policy
     and GOMP_SPINCOUNT if --omp-spin-count."""
     env = dict(os.environ)
+    if MALLOC_HUGE_PAGES:
+        env["GLIBC_TUNABLES"] = with_huge_pages(env.get("GLIBC_TUNABLES"))
     if OMP_WAIT_POLICY:
         env["OMP_WAIT_POLICY"] = OMP_WAIT_POLICY
     if GOMP_SPINCOUNT is not None:
         env["GOMP_SPINCOUNT"] = str(GOMP_SPINCOUNT)
     return env
+
+
+def with_huge_pages(tunables):
+    """GLIBC_TUNABLES with glibc.malloc.hugetlb=1 added, unless it already sets hugetlb (what
+    scripts/malloc-env.sh does for the README's commands)."""
+    items = [t for t in (tunables or "").split(":") if t]
+    if any(t.startswith("glibc.malloc.hugetlb=") for t in items):
+        return ":".join(items)
+    return ":".join(items + ["glibc.malloc.hugetlb=1"])
 
 
 def run_measured(cmd, env=None):
@@ -527,6 +548,12 @@ def render(res, results_rel):
         L.append("| OpenMP environment of the runs | " +
                  (", ".join(f"`{k}={v}`" for k, v in sorted(omp.items())) or
                   "none set (libgomp defaults: threads spin a while before sleeping)") + " |")
+    malloc_env = res.get("malloc_environment")
+    if malloc_env is not None:
+        L.append("| allocator environment of the runs (kernel's transparent huge pages) | " +
+                 (", ".join(f"`{k}={v}`" for k, v in sorted(malloc_env.items())) or
+                  "none set (glibc's 4 KB pages)") +
+                 f" ({res.get('transparent_huge_pages', 'unknown')}) |")
     L.append("")
     if res.get("shared_machine_note"):
         L.append(f"**{res['shared_machine_note']}**")
@@ -814,7 +841,7 @@ def write_doc(root, res, results_path):
 
 
 def main():
-    global TMP, OMP_WAIT_POLICY, GOMP_SPINCOUNT
+    global TMP, OMP_WAIT_POLICY, GOMP_SPINCOUNT, MALLOC_HUGE_PAGES
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap.add_argument("--isph", default=None, help="binary to benchmark (default ROOT/build/isph)")
@@ -828,6 +855,10 @@ def main():
     ap.add_argument("--omp-spin-count", type=int, default=None, metavar="N",
                     help="set GOMP_SPINCOUNT=N for the runs (libgomp: an idle thread polls N rounds, "
                     "then sleeps); scripts/omp-env.sh's 10000 is what the README's commands use")
+    ap.add_argument("--no-malloc-huge-pages", action="store_true",
+                    help="leave GLIBC_TUNABLES as it is; by default the runs get "
+                    "glibc.malloc.hugetlb=1 (2 MB pages), as scripts/malloc-env.sh gives the "
+                    "README's commands (docs/running.md, \"Memory pages\")")
     ap.add_argument("--note", default="The machine was shared with other work while these runs "
                     "were made (2 cores, other sessions building and testing), so absolute times "
                     "and especially the 2-thread figures are pessimistic and noisy.",
@@ -848,6 +879,7 @@ def main():
     if a.omp_spin_count is not None and a.omp_spin_count < 0:
         ap.error(f"--omp-spin-count must be >= 0, got {a.omp_spin_count}")
     GOMP_SPINCOUNT = a.omp_spin_count
+    MALLOC_HUGE_PAGES = not a.no_malloc_huge_pages
 
     if a.ppe_solvers or a.ppe_render:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -856,6 +888,8 @@ def main():
             os.environ["OMP_WAIT_POLICY"] = OMP_WAIT_POLICY
         if GOMP_SPINCOUNT is not None:
             os.environ["GOMP_SPINCOUNT"] = str(GOMP_SPINCOUNT)
+        if MALLOC_HUGE_PAGES:
+            os.environ["GLIBC_TUNABLES"] = with_huge_pages(os.environ.get("GLIBC_TUNABLES"))
         return ppe_bench.main(root, quick=a.quick, render_file=a.ppe_render, no_docs=a.no_docs)
 
     if a.render:
@@ -887,6 +921,8 @@ def main():
         "loadavg_start": os.getloadavg(),
         "shared_machine_note": a.note,
         "omp_environment": {k: v for k, v in run_env().items() if k.startswith(("OMP_", "GOMP_"))},
+        "malloc_environment": {k: v for k, v in run_env().items() if k == "GLIBC_TUNABLES"},
+        "transparent_huge_pages": transparent_huge_pages(),
         "config": cfg,
     }
     log(f"machine: {res['machine']['nproc']} x {res['machine']['model_name']}, load {res['loadavg_start'][0]:.2f}")
@@ -939,6 +975,7 @@ def main():
 TMP = "/tmp"
 OMP_WAIT_POLICY = None
 GOMP_SPINCOUNT = None
+MALLOC_HUGE_PAGES = True
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -6,6 +6,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # Idle OpenMP threads spin briefly, then sleep, unless the user chose (scripts/omp-env.sh).
 source "$root/scripts/omp-env.sh"
+# glibc's allocator uses 2 MB pages unless the user chose (scripts/malloc-env.sh).
+source "$root/scripts/malloc-env.sh"
 bash "$root/scripts/install-deps.sh"
 bash "$root/scripts/build.sh" "$root/build"
 case_file="${ISPH_MAIN_CASE:-$root/examples/nakao2011/flume_2d.toml}"

@@ -9,6 +9,8 @@ bash "$root/scripts/install-deps.sh"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
 # Idle OpenMP threads spin briefly, then sleep, unless the user chose (scripts/omp-env.sh).
 source "$root/scripts/omp-env.sh"
+# glibc's allocator uses 2 MB pages unless the user chose (scripts/malloc-env.sh).
+source "$root/scripts/malloc-env.sh"
 bash "$root/scripts/build.sh" "$root/build"
 (cd "$root/build" && ctest --output-on-failure -j 1 --timeout 1500)
 bash "$root/scripts/build.sh" "$root/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DISPH_SANITIZE=ON

@@ -4,15 +4,20 @@
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
-# The 2-thread run with its own spin count: summary.json must record it (docs/outputs.md), and
-# how idle threads wait must not change the bits.
+# The 2-thread run with its own spin count and 2 MB allocator pages, the 1-thread run with 4 KB
+# pages: summary.json must record both settings (docs/outputs.md), and neither how idle threads
+# wait nor the page size may change the bits.
 for n in 1 2; do
-  GOMP_SPINCOUNT=$((1233 + n)) "$isph" run "$src/cases/dambreak_2d.toml" --out "$out/t$n" --quiet --threads "$n" \
+  GLIBC_TUNABLES=glibc.malloc.hugetlb=$((n - 1)) GOMP_SPINCOUNT=$((1233 + n)) "$isph" run "$src/cases/dambreak_2d.toml" --out "$out/t$n" --quiet --threads "$n" \
     --set case.end_time=0.15 --set output.vtk_interval=0.05 || { echo "FAIL: run with $n threads"; exit 1; }
 done
 fail=0
 grep -q '"GOMP_SPINCOUNT": "1235"' "$out/t2/summary.json" ||
   { echo "FAIL: summary.json's build.omp_environment does not give GOMP_SPINCOUNT=1235"; fail=1; }
+grep -q '"GLIBC_TUNABLES": "glibc.malloc.hugetlb=1"' "$out/t2/summary.json" ||
+  { echo "FAIL: summary.json's build.malloc_environment does not give the GLIBC_TUNABLES set"; fail=1; }
+grep -Eq '"transparent_huge_pages": "(always|madvise|never|unknown)"' "$out/t2/summary.json" ||
+  { echo "FAIL: summary.json's build.transparent_huge_pages is missing or not a kernel mode"; fail=1; }
 for f in series.csv gauges.csv probes.csv; do
   cmp -s "$out/t1/$f" "$out/t2/$f" || { echo "FAIL: $f differs between 1 and 2 threads"; fail=1; }
 done

@@ -63,6 +63,24 @@ std::optional<double> available_memory_bytes()
     return result;
 }
 
+std::string bracketed_choice(const std::string& text)
+{
+    const auto open = text.find('[');
+    const auto close = text.find(']', open == std::string::npos ? 0 : open);
+    if (open == std::string::npos || close == std::string::npos || close <= open + 1)
+        return "";
+    return text.substr(open + 1, close - open - 1);
+}
+
+std::string transparent_huge_pages_mode()
+{
+    std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
+    std::string text;
+    std::getline(in, text);
+    const std::string mode = bracketed_choice(text);
+    return mode.empty() ? "unknown" : mode;
+}
+
 std::string format_bytes(double bytes)
 {
     if (bytes >= 1e9)

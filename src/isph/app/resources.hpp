@@ -21,6 +21,15 @@ std::optional<double> available_memory_bytes();
 /// or under AddressSanitizer (its own allocator).
 void keep_freed_memory_in_process();
 
+/// The choice a Linux sysfs switch shows in brackets: "always [madvise] never" -> "madvise"
+/// ("" if there is none).
+std::string bracketed_choice(const std::string& text);
+
+/// The kernel's transparent-huge-page mode ("always", "madvise", "never"; "unknown" if
+/// /sys/kernel/mm/transparent_hugepage/enabled cannot be read). With "madvise", glibc's allocator
+/// uses 2 MB pages only with GLIBC_TUNABLES=glibc.malloc.hugetlb=1 (docs/running.md).
+std::string transparent_huge_pages_mode();
+
 /// Bytes as "1.23 GB" / "456.7 MB".
 std::string format_bytes(double bytes);
 

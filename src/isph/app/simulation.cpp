@@ -1201,9 +1201,19 @@ private:
                                  "OMP_PROC_BIND", "OMP_PLACES", "OMP_DYNAMIC"})
             if (const char* value = std::getenv(name))
                 omp_environment[name] = value;
-        j["build"] = {{"version", ISPH_VERSION},          {"git", build::git_describe()},
-                      {"build_type", ISPH_BUILD_TYPE},    {"compiler", ISPH_COMPILER},
-                      {"threads", omp_get_max_threads()}, {"omp_environment", omp_environment}};
+        // Whether the allocator asked for 2 MB pages changes the first steps' wall time by up to
+        // a tenth (docs/running.md, "Memory pages"): the setting and the kernel's mode go too.
+        nlohmann::json malloc_environment = nlohmann::json::object();
+        if (const char* value = std::getenv("GLIBC_TUNABLES"))
+            malloc_environment["GLIBC_TUNABLES"] = value;
+        j["build"] = {{"version", ISPH_VERSION},
+                      {"git", build::git_describe()},
+                      {"build_type", ISPH_BUILD_TYPE},
+                      {"compiler", ISPH_COMPILER},
+                      {"threads", omp_get_max_threads()},
+                      {"omp_environment", omp_environment},
+                      {"malloc_environment", malloc_environment},
+                      {"transparent_huge_pages", transparent_huge_pages_mode()}};
         j["case_hash"] = io::case_hash(config_);
         j["derived"] = {{"h_m", scheme_.parameters().h},
                         {"particle_mass_kg", scheme_.particle_mass()},
