@@ -337,8 +337,10 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
         std::vector<Index> slot;
         // Dynamic: wet markers (the work) cluster in one part of the wall block; a static split
         // left one thread with most of them (each marker's result is its own, so the bits do
-        // not depend on the schedule).
-#pragma omp for schedule(dynamic, 32)
+        // not depend on the schedule). Chunks of 128: with 32, two threads' chunks shared the
+        // cache lines of the one-byte wall_known_ flags (2D flume, dp 0.0025 m, 2 threads: the
+        // phase 78 -> 73 ms; docs/benchmarks.md, session 14).
+#pragma omp for schedule(dynamic, 128)
         for (Index k = 0; k < ps.n_wall; ++k)
         {
             const Vec<Dim>& x_v = ps.marker[us(k)];
