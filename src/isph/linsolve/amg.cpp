@@ -511,26 +511,45 @@ template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a)
 /// colour) and where each colour starts. Depends on the pattern of A alone, so it is the same
 /// for any thread count. One pass over the entries (their block couplings, per block in
 /// parallel); the colouring itself is over the blocks, a few hundred per 10^5 rows.
-template <class Matrix>
-std::pair<std::vector<Index>, std::vector<Index>> colour_blocks(const Matrix& a)
+/// The smoother's schedule of one level (colour_blocks).
+struct SweepSchedule
+{
+    std::vector<Index> block_order, colour_start;
+    std::vector<Index> remote_offsets;
+    std::vector<ColumnIndex> remote_lines;
+};
+
+template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
 {
     const Index n = a.rows, blocks = (n + smoother_block - 1) / smoother_block;
-    // reads[q]: the other blocks whose rows block q's rows read, each once.
+    // reads[q]: the other blocks whose rows block q's rows read, each once; remote[q]: the
+    // first row of each 8-row group (a cache line of x, if x is line-aligned) outside block q
+    // that its rows read, each once, in order of first appearance.
     std::vector<std::vector<Index>> reads(us(blocks));
+    std::vector<std::vector<ColumnIndex>> remote(us(blocks));
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work)
     {
         std::vector<Index> seen(us(blocks), -1);
+        std::vector<Index> seen_line(us(n / 8 + 1), -1);
 #pragma omp for schedule(dynamic, 4)
         for (Index q = 0; q < blocks; ++q)
         {
             const Index end = std::min(n, (q + 1) * smoother_block);
             for (Index p = a.offsets[us(q * smoother_block)]; p < a.offsets[us(end)]; ++p)
             {
-                const Index other = static_cast<Index>(a.cols[us(p)]) / smoother_block;
-                if (other != q && seen[us(other)] != q)
+                const Index j = static_cast<Index>(a.cols[us(p)]);
+                const Index other = j / smoother_block;
+                if (other == q)
+                    continue;
+                if (seen[us(other)] != q)
                 {
                     seen[us(other)] = q;
                     reads[us(q)].push_back(other);
+                }
+                if (seen_line[us(j / 8)] != q)
+                {
+                    seen_line[us(j / 8)] = q;
+                    remote[us(q)].push_back(static_cast<ColumnIndex>(j / 8 * 8));
                 }
             }
         }
@@ -570,7 +589,15 @@ std::pair<std::vector<Index>, std::vector<Index>> colour_blocks(const Matrix& a)
     std::vector<Index> at(start.begin(), start.end() - 1);
     for (Index q = 0; q < blocks; ++q)
         order[us(at[us(colour[us(q)])]++)] = q;
-    return {std::move(order), std::move(start)};
+    SweepSchedule schedule{std::move(order), std::move(start), {}, {}};
+    schedule.remote_offsets.assign(us(blocks) + 1, 0);
+    for (Index q = 0; q < blocks; ++q)
+        schedule.remote_offsets[us(q) + 1] =
+            schedule.remote_offsets[us(q)] + static_cast<Index>(remote[us(q)].size());
+    schedule.remote_lines.reserve(us(schedule.remote_offsets.back()));
+    for (const auto& lines : remote)
+        schedule.remote_lines.insert(schedule.remote_lines.end(), lines.begin(), lines.end());
+    return schedule;
 }
 
 } // namespace
@@ -591,8 +618,11 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
         l.inv_diag = l.a->visit([](const auto& m) { return inverse_diagonal(m); });
         l.diagonal_first = options_.diagonal_first_path &&
                            l.a->visit([](const auto& m) { return diagonal_first(m); });
-        std::tie(l.block_order, l.colour_start) =
-            l.a->visit([](const auto& m) { return colour_blocks(m); });
+        auto schedule = l.a->visit([](const auto& m) { return colour_blocks(m); });
+        l.block_order = std::move(schedule.block_order);
+        l.colour_start = std::move(schedule.colour_start);
+        l.remote_offsets = std::move(schedule.remote_offsets);
+        l.remote_lines = std::move(schedule.remote_lines);
         const Index n = l.a->rows();
         l.res.resize(us(n));
         if (levels_.size() > 1)
@@ -683,8 +713,11 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     l.inv_diag = a_ref.visit([](const auto& m) { return inverse_diagonal(m); });
     l.diagonal_first = options_.diagonal_first_path &&
                        a_ref.visit([](const auto& m) { return diagonal_first(m); });
-    std::tie(l.block_order, l.colour_start) =
-        a_ref.visit([](const auto& m) { return colour_blocks(m); });
+    auto schedule = a_ref.visit([](const auto& m) { return colour_blocks(m); });
+    l.block_order = std::move(schedule.block_order);
+    l.colour_start = std::move(schedule.colour_start);
+    l.remote_offsets = std::move(schedule.remote_offsets);
+    l.remote_lines = std::move(schedule.remote_lines);
     l.res.assign(us(a.rows), 0.0);
     fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
@@ -774,6 +807,27 @@ void AmgHierarchy::solve_coarse(ConstVector b, Vector x) const
     }
 }
 
+bool AmgHierarchy::sweep_pays_in_parallel(const Level& l)
+{
+#ifdef _OPENMP
+    const Index threads = omp_get_max_threads();
+#else
+    const Index threads = 1;
+#endif
+    // The sweep's critical path, in blocks: each colour takes as long as its largest share.
+    // A coarse level of a few blocks per colour leaves threads idle at every colour's barrier,
+    // and the threads' x values then cross between caches: the 2D dam break's level 1 (6 blocks
+    // in 5 colours) swept in 26 us on one thread and 36 us on two. In parallel only where the
+    // path is at most 1/1.75 of the blocks (level 1 of the 2D flume, 2 colours of 3 blocks,
+    // 1.5x by the count, measured 24.4 / 23.6 us: no gain). Either way the same bits.
+    const Index colours = static_cast<Index>(l.colour_start.size()) - 1;
+    Index path = 0;
+    for (Index c = 0; c < colours; ++c)
+        path += (l.colour_start[us(c) + 1] - l.colour_start[us(c)] + threads - 1) / threads;
+    const Index blocks = static_cast<Index>(l.block_order.size());
+    return threads > 1 && 4 * blocks >= 7 * path;
+}
+
 void AmgHierarchy::smooth(const Level& l, ConstVector b, Vector x, bool backward,
                           SweepStart start) const
 {
@@ -797,7 +851,7 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     // products instead of 1 on one thread (docs/benchmarks.md, session 13). Each thread takes the
     // same share of every colour's blocks (its fraction of them, in block order), so the rows a
     // thread writes stay near the rows the products give it (balanced_rows) and in its own cache.
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work && sweep_pays_in_parallel(l))
     {
         const auto [thread, threads] = thread_in_team();
         if (start == SweepStart::zero)
@@ -826,6 +880,16 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                 Real* const xs = x.data();
                 const Index begin = k * smoother_block;
                 const Index size = std::min(smoother_block, n - begin);
+                // With other threads, the x values this block reads outside itself were mostly
+                // written by the previous colours, some by another thread: each such cache line
+                // is a transfer between cores, 100-400 ns on this machine, which the sweep's
+                // chain of rows cannot hide. Asked for all at once at the block's start, they
+                // arrive together (a hint only: the loads below read whatever x holds then).
+                // 2D dam break's PPE, 2 threads: the sweep 10 % faster when the cores are far
+                // apart (docs/benchmarks.md, session 14).
+                if (threads > 1)
+                    for (Index e = l.remote_offsets[us(k)]; e < l.remote_offsets[us(k) + 1]; ++e)
+                        __builtin_prefetch(xs + l.remote_lines[us(e)]);
                 // Four partial sums (in a fixed order, so deterministic) shorten each row's chain
                 // of additions. The backward sweep also walks each row's entries backwards: memory
                 // is then read in one descending stream, which the hardware prefetcher follows

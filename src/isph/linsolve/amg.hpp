@@ -119,6 +119,11 @@ private:
         /// The smoother's blocks of rows, colour by colour (blocks of a colour ascending), and
         /// where each colour starts in that list: no two blocks of a colour are coupled.
         std::vector<Index> block_order, colour_start;
+        /// For each block (remote_offsets, blocks + 1 entries), the rows outside it whose x its
+        /// rows read, one per 8-row group: prefetched at the block's start when threads share
+        /// the sweep.
+        std::vector<Index> remote_offsets;
+        std::vector<ColumnIndex> remote_lines;
         CsrMatrix p; ///< prolongation to this level from the next coarser
         CsrMatrix r; ///< restriction P^T
         mutable std::vector<Real> x, b, res;
@@ -135,6 +140,8 @@ private:
     template <class Matrix>
     void smooth_with(const Matrix& a, const Level& l, std::span<const Real> b, std::span<Real> x,
                      bool backward, SweepStart start) const;
+    /// Whether the team sweeps level l faster than one thread (its colours' block counts).
+    static bool sweep_pays_in_parallel(const Level& l);
     void cycle(std::size_t k, std::span<const Real> b, std::span<Real> x) const;
     void factor_coarse(CsrMatrixRef a);
     void solve_coarse(std::span<const Real> b, std::span<Real> x) const;
