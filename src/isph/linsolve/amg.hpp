@@ -101,6 +101,14 @@ public:
         const Level& l = levels_.at(static_cast<std::size_t>(k));
         return {l.block_order, l.colour_start};
     }
+    /// Whether level k's smoother sweeps run on the whole OpenMP team (as many threads as
+    /// omp_get_max_threads() here) or on one thread: only where the colours hold enough blocks to
+    /// share (sweep_pays_in_parallel). For tests and diagnostics; the bits are the same either way.
+    bool sweeps_in_parallel(int k) const
+    {
+        const Level& l = levels_.at(static_cast<std::size_t>(k));
+        return l.a->nonzeros() >= parallel_min_work && sweep_pays_in_parallel(l);
+    }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;
     /// Sum of the non-zeros of all levels over those of A.

@@ -476,6 +476,8 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
         const Index blocks = (a.rows + block - 1) / block;
         ASSERT_EQ(static_cast<Index>(order.size()), blocks);
         EXPECT_GE(start.size(), 4u) << "at least three colours";
+        // The team really shares the sweeps (else the thread counts below would all be one).
+        EXPECT_EQ(h.sweeps_in_parallel(0), threads > 1) << threads << " threads";
         // Uncoupled within a colour.
         std::vector<Index> colour(static_cast<std::size_t>(blocks), -1);
         for (std::size_t c = 0; c + 1 < start.size(); ++c)
@@ -548,4 +550,57 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
             EXPECT_EQ(z, first) << threads << " threads against 1";
     }
     omp_set_num_threads(2);
+}
+
+TEST(Amg, SweepsOnOneThreadWhereTheColoursCannotBeShared)
+{
+    // A banded matrix (half-bandwidth 20, 41 entries a row: every size here is above the
+    // parallel threshold of 16 384 entries). Its 512-row blocks couple only with their
+    // neighbours, so they take two colours, alternating: B blocks give two colours of B / 2.
+    // On two threads a colour's critical path is ceil(B / 4) blocks; the team shares the sweep
+    // only where the two colours' paths together are at most 1/1.75 of the blocks.
+    auto banded = [](Index rows)
+    {
+        CsrMatrix a;
+        a.rows = a.columns = rows;
+        for (Index i = 0; i < rows; ++i)
+        {
+            a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(i));
+            a.values.push_back(41.0);
+            for (Index j = std::max<Index>(0, i - 20); j <= std::min(rows - 1, i + 20); ++j)
+                if (j != i)
+                {
+                    a.cols.push_back(static_cast<isph::linsolve::ColumnIndex>(j));
+                    a.values.push_back(-1.0);
+                }
+            a.offsets.push_back(a.nonzeros());
+        }
+        return a;
+    };
+    isph::linsolve::AmgOptions one_level;
+    one_level.max_levels = 1;
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(2);
+    struct Case
+    {
+        Index blocks;
+        bool shared;
+    };
+    // 2 blocks: one per colour, the second thread idle (a coarse level of the 2D dam break);
+    // 6 blocks: paths 2 + 2 of 6, 1.5x at best (the 2D flume's level 1: 24.4 against 23.6 us,
+    // no gain measured); 8 blocks: 2 + 2 of 8; 40 blocks: 10 + 10 of 40.
+    for (const Case c : {Case{2, false}, Case{6, false}, Case{8, true}, Case{40, true}})
+    {
+        const CsrMatrix a = banded(c.blocks * isph::linsolve::AmgHierarchy::smoother_block_rows);
+        ASSERT_GE(a.nonzeros(), isph::linsolve::parallel_min_work);
+        const isph::linsolve::AmgHierarchy h(a, one_level);
+        const auto [order, start] = h.smoother_colours(0);
+        ASSERT_EQ(start.size(), 3u) << c.blocks << " blocks: two colours";
+        EXPECT_EQ(h.sweeps_in_parallel(0), c.shared) << c.blocks << " blocks";
+    }
+    // One thread never shares.
+    omp_set_num_threads(1);
+    const CsrMatrix a = banded(40 * isph::linsolve::AmgHierarchy::smoother_block_rows);
+    EXPECT_FALSE(isph::linsolve::AmgHierarchy(a, one_level).sweeps_in_parallel(0));
+    omp_set_num_threads(before);
 }
