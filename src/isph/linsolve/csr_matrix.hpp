@@ -1,6 +1,7 @@
 // linsolve: compressed sparse row matrix, the format the PPE is assembled in.
 #pragma once
 
+#include "isph/core/default_init_allocator.hpp"
 #include "isph/core/types.hpp"
 
 #include <cstdint>
@@ -34,8 +35,10 @@ template <class Value> struct BasicCsrMatrix
     /// Column indices in 32 bits: a matrix of one process (one MPI rank) has far fewer than
     /// 2^31 columns (solve() checks), and the PPE's passes are memory-bound, so 12 bytes per
     /// entry instead of 16 is a quarter less traffic and memory.
-    std::vector<ColumnIndex> cols;
-    std::vector<Value> values;
+    /// Both are UninitializedVector: resize() writes nothing, and the code that sizes them writes
+    /// every entry (in parallel) before any is read.
+    UninitializedVector<ColumnIndex> cols;
+    UninitializedVector<Value> values;
 
     Index nonzeros() const { return static_cast<Index>(cols.size()); }
 };

@@ -14,13 +14,13 @@ namespace
 
 constexpr char magic[8] = {'I', 'S', 'P', 'H', 'S', 'Y', 'S', '2'}; // 2: 32-bit columns
 
-template <class T> void put(std::ofstream& out, const std::vector<T>& v)
+template <class T, class A> void put(std::ofstream& out, const std::vector<T, A>& v)
 {
     out.write(reinterpret_cast<const char*>(v.data()),
               static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
 
-template <class T> void get(std::ifstream& in, std::vector<T>& v, std::int64_t n)
+template <class T, class A> void get(std::ifstream& in, std::vector<T, A>& v, std::int64_t n)
 {
     v.resize(static_cast<std::size_t>(n));
     in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));

@@ -582,8 +582,20 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     }
     for (Index r = 0; r < m; ++r)
         matrix.offsets[us(r) + 1] += matrix.offsets[us(r)];
-    matrix.cols.resize(us(matrix.offsets.back()));
-    matrix.values.resize(us(matrix.offsets.back()));
+    // Every entry is written below, by the thread that fills its row: sized without a write
+    // (UninitializedVector), and on growth without copying the stale entries to the new storage.
+    // The headroom (an eighth) keeps the matrix from being reallocated at every small growth as
+    // the flow wets more wall; the part not yet used is never touched, so it takes no memory.
+    const auto entries = us(matrix.offsets.back());
+    if (entries > matrix.cols.capacity())
+    {
+        matrix.cols.clear();
+        matrix.values.clear();
+        matrix.cols.reserve(entries + entries / 8);
+        matrix.values.reserve(entries + entries / 8);
+    }
+    matrix.cols.resize(entries);
+    matrix.values.resize(entries);
     rhs_.assign(us(m), 0.0);
     const Real rho_0 = parameters_.rho_0;
     const bool flux_neumann = parameters_.wall_flux_neumann;
