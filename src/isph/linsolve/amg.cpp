@@ -505,13 +505,9 @@ template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a)
     return d;
 }
 
-/// The smoother's blocks coloured so that no two blocks of a colour are coupled (neither reads
-/// a row of the other): greedy, in block order, each block taking the smallest colour none of
-/// its lower-numbered neighbours has. Returns the blocks colour by colour (ascending within a
-/// colour) and where each colour starts. Depends on the pattern of A alone, so it is the same
-/// for any thread count. One pass over the entries (their block couplings, per block in
-/// parallel); the colouring itself is over the blocks, a few hundred per 10^5 rows.
-/// The smoother's schedule of one level (colour_blocks).
+/// The smoother's schedule of one level (colour_blocks): the blocks colour by colour and where
+/// each colour starts; for each block, the 8-row groups of x outside it that its rows read
+/// (remote_lines[remote_offsets[q] .. remote_offsets[q + 1]), prefetched by the sweep).
 struct SweepSchedule
 {
     std::vector<Index> block_order, colour_start;
@@ -519,6 +515,13 @@ struct SweepSchedule
     std::vector<ColumnIndex> remote_lines;
 };
 
+/// The smoother's blocks coloured so that no two blocks of a colour are coupled (neither reads
+/// a row of the other): greedy, in block order, each block taking the smallest colour none of
+/// its lower-numbered neighbours has. Returns the blocks colour by colour (ascending within a
+/// colour), where each colour starts, and each block's remote lines. Depends on the pattern of
+/// A alone, so it is the same for any thread count. One pass over the entries (their block
+/// couplings, per block in parallel); the colouring itself is over the blocks, a few hundred per
+/// 10^5 rows.
 template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
 {
     const Index n = a.rows, blocks = (n + smoother_block - 1) / smoother_block;
@@ -882,11 +885,11 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                 const Index size = std::min(smoother_block, n - begin);
                 // With other threads, the x values this block reads outside itself were mostly
                 // written by the previous colours, some by another thread: each such cache line
-                // is a transfer between cores, 100-400 ns on this machine, which the sweep's
+                // is a transfer between cores, 100-530 ns on this machine, which the sweep's
                 // chain of rows cannot hide. Asked for all at once at the block's start, they
                 // arrive together (a hint only: the loads below read whatever x holds then).
-                // 2D dam break's PPE, 2 threads: the sweep 10 % faster when the cores are far
-                // apart (docs/benchmarks.md, session 14).
+                // 2D dam break's PPE, 2 threads, the cores far apart: 154-164 -> 146-150 us a
+                // sweep; with them near, no change (docs/benchmarks.md, session 14).
                 if (threads > 1)
                     for (Index e = l.remote_offsets[us(k)]; e < l.remote_offsets[us(k) + 1]; ++e)
                         __builtin_prefetch(xs + l.remote_lines[us(e)]);

@@ -585,7 +585,8 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     // Every entry is written below, by the thread that fills its row: sized without a write
     // (UninitializedVector), and on growth without copying the stale entries to the new storage.
     // The headroom (an eighth) keeps the matrix from being reallocated at every small growth as
-    // the flow wets more wall; the part not yet used is never touched, so it takes no memory.
+    // the flow wets more wall; the part not yet used is never touched, so it adds no resident
+    // memory (beyond the page it starts in).
     const auto entries = us(matrix.offsets.back());
     if (entries > matrix.cols.capacity())
     {
