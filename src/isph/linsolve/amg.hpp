@@ -101,6 +101,14 @@ public:
         const Level& l = levels_.at(static_cast<std::size_t>(k));
         return {l.block_order, l.colour_start};
     }
+    /// The first rows of the 8-row groups of x outside block q of level k that the block's rows
+    /// read (what the sweep prefetches on several threads). For tests and diagnostics.
+    std::vector<ColumnIndex> smoother_remote_lines(int k, Index q) const
+    {
+        const Level& l = levels_.at(static_cast<std::size_t>(k));
+        return {l.remote_lines.begin() + l.remote_offsets.at(static_cast<std::size_t>(q)),
+                l.remote_lines.begin() + l.remote_offsets.at(static_cast<std::size_t>(q) + 1)};
+    }
     /// Whether level k's smoother sweeps run on the whole OpenMP team (as many threads as
     /// omp_get_max_threads() here) or on one thread: only where the colours hold enough blocks to
     /// share (sweep_pays_in_parallel). For tests and diagnostics; the bits are the same either way.

@@ -6,12 +6,14 @@
 #include "isph/linsolve/solver.hpp"
 
 #include <gtest/gtest.h>
+
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -602,5 +604,40 @@ TEST(Amg, SweepsOnOneThreadWhereTheColoursCannotBeShared)
     omp_set_num_threads(1);
     const CsrMatrix a = banded(40 * isph::linsolve::AmgHierarchy::smoother_block_rows);
     EXPECT_FALSE(isph::linsolve::AmgHierarchy(a, one_level).sweeps_in_parallel(0));
+    omp_set_num_threads(before);
+}
+
+TEST(Amg, SweepPrefetchListsEveryGroupOfXABlockReadsOutsideItself)
+{
+    // The prefetch list of each block against a brute-force one: the distinct 8-row groups of
+    // the columns its rows hold outside the block. On the 5-point Laplacian of 100 x 100 nodes
+    // (20 blocks, each reading the grid rows above and below it) and with 1 and 2 threads
+    // building the lists.
+    const CsrMatrix a = interior_laplacian(101);
+    const Index block = isph::linsolve::AmgHierarchy::smoother_block_rows;
+    const Index blocks = (a.rows + block - 1) / block;
+    isph::linsolve::AmgOptions one_level;
+    one_level.max_levels = 1;
+    const int before = omp_get_max_threads();
+    std::size_t listed = 0;
+    for (const int threads : {1, 2})
+    {
+        omp_set_num_threads(threads);
+        const isph::linsolve::AmgHierarchy h(a, one_level);
+        for (Index q = 0; q < blocks; ++q)
+        {
+            std::set<Index> expected;
+            for (Index i = q * block; i < std::min(a.rows, (q + 1) * block); ++i)
+                for (Index p = a.offsets[i]; p < a.offsets[i + 1]; ++p)
+                    if (a.cols[p] / block != q)
+                        expected.insert(a.cols[p] / 8 * 8);
+            const auto lines = h.smoother_remote_lines(0, q);
+            const std::set<Index> got(lines.begin(), lines.end());
+            EXPECT_EQ(got, expected) << "block " << q << ", " << threads << " threads";
+            EXPECT_EQ(lines.size(), got.size()) << "block " << q << ": a group listed twice";
+            listed += lines.size();
+        }
+    }
+    EXPECT_GT(listed, 0u);
     omp_set_num_threads(before);
 }
