@@ -82,6 +82,7 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.solver.tolerance = c.tolerance;
     p.solver.max_iterations = c.max_iterations;
     p.amg_reuse_steps = c.amg_reuse_steps;
+    p.amg_reuse_slack = c.amg_reuse_slack;
     p.single_precision_matrix = c.matrix_precision == "single";
     p.domain_lo = s.domain_lo;
     p.domain_hi = s.domain_hi;
@@ -482,7 +483,7 @@ private:
                                  "); only case.end_time, output.vtk_interval, "
                                  "output.write_markers, output.checkpoint_*, time.dt, time.cfl, "
                                  "time.max_dt, time.min_dt, ppe.max_iterations, "
-                                 "ppe.amg_reuse_steps and checks.* may "
+                                 "ppe.amg_reuse_steps, ppe.amg_reuse_slack and checks.* may "
                                  "change on a restart (docs/running.md)");
         auto& ps = setup_.ps;
         ps.resize(static_cast<Index>(c.header.fluid), static_cast<Index>(c.header.wall));

@@ -123,7 +123,10 @@ struct CaseConfig
     std::string solver = "bicgstab";    ///< "bicgstab"
     std::string preconditioner = "amg"; ///< "none" | "jacobi" | "ilu0" | "amg"
     /// amg: the hierarchy is kept for up to this many PPE solves (1: built every step)
-    int amg_reuse_steps = 4;
+    int amg_reuse_steps = 16;
+    /// amg: a kept hierarchy is rebuilt after a solve that took more than this many iterations
+    /// above the solve that built it
+    int amg_reuse_slack = 4;
     /// "single" | "double": stored precision of the PPE matrix values (sums stay double).
     std::string matrix_precision = "single";
     std::string pressure_gradient =

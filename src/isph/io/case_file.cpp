@@ -71,7 +71,7 @@ const KeyList& schema_keys(std::string_view table)
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
           "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
           "gradient_reference_density", "consistent_laplacian", "relaxation_full_support",
-          "amg_reuse_steps", "matrix_precision"}},
+          "amg_reuse_steps", "amg_reuse_slack", "matrix_precision"}},
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"collision", {"distance"}},
         {"boundary", {"slip_ratio", "wall_layers"}},
@@ -925,6 +925,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.preconditioner =
         choice(pp, "preconditioner", {"none", "jacobi", "ilu0", "amg"}, std::string("amg"));
     c.amg_reuse_steps = integer(pp, "amg_reuse_steps", 1, 100, CaseConfig{}.amg_reuse_steps);
+    c.amg_reuse_slack = integer(pp, "amg_reuse_slack", 0, 1000, CaseConfig{}.amg_reuse_slack);
     c.matrix_precision =
         choice(pp, "matrix_precision", {"single", "double"}, std::string("single"));
     c.pressure_gradient =
@@ -1356,6 +1357,8 @@ std::string resolved_case_toml(const CaseConfig& c)
     flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
     if (c.amg_reuse_steps != defaults.amg_reuse_steps)
         os << "amg_reuse_steps = " << c.amg_reuse_steps << "\n";
+    if (c.amg_reuse_slack != defaults.amg_reuse_slack)
+        os << "amg_reuse_slack = " << c.amg_reuse_slack << "\n";
     // Written unless "double", the precision of every build before the key existed: their cases
     // (and checkpoints) hash as "double" and can be resumed by saying so.
     if (c.matrix_precision != "double")
@@ -1460,6 +1463,7 @@ std::string restart_hash(const CaseConfig& config)
     c.max_iterations = 0;
     // The AMG hierarchy's reuse changes the pressure only within the solver's tolerance.
     c.amg_reuse_steps = CaseConfig{}.amg_reuse_steps;
+    c.amg_reuse_slack = CaseConfig{}.amg_reuse_slack;
     c.max_speed = 0;
     c.max_density_ratio = 0;
     c.file.clear();

@@ -768,7 +768,8 @@ template <class WarmStart>
 linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
                                                               WarmStart&& warm_start)
 {
-    // The AMG set-up costs about three BiCGSTAB iterations and the PPE changes little from one
+    // The AMG set-up costs about nine BiCGSTAB iterations (2D dam break after the impact, 2
+    // threads: 12.2 ms against 1.3 ms) and the PPE changes little from one
     // step to the next: the hierarchy is kept for up to amg_reuse_steps solves, its finest level
     // re-pointed to the new matrix and its prolongator's rows carried to the new unknowns by
     // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the

@@ -93,8 +93,8 @@ template <int Dim> struct SchemeParameters
     /// AMG hierarchy kept for up to this many PPE solves (1: built every step); a kept one is
     /// refreshed to the new matrix (AmgHierarchy::refresh_finest) and rebuilt early when its
     /// solve took more than amg_reuse_slack iterations above the fresh one's (docs/linsolve.md).
-    int amg_reuse_steps = 4;
-    int amg_reuse_slack = 1;
+    int amg_reuse_steps = 16;
+    int amg_reuse_slack = 4;
     Vec<Dim> domain_lo = Vec<Dim>::Zero(); ///< m, particles outside are removed and counted
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
 };

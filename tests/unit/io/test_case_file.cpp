@@ -520,7 +520,8 @@ side = "inside"
     EXPECT_EQ(c.max_dt, 1e-3);
     EXPECT_EQ(c.kernel, "wendland_c2");
     EXPECT_EQ(c.preconditioner, "amg");
-    EXPECT_EQ(c.amg_reuse_steps, 4);
+    EXPECT_EQ(c.amg_reuse_steps, 16);
+    EXPECT_EQ(c.amg_reuse_slack, 4);
     EXPECT_EQ(c.wall_layers, 3);
     EXPECT_TRUE(c.gauges.empty());
     EXPECT_TRUE(c.probes.empty());
@@ -661,6 +662,13 @@ TEST(CaseFileError, OutOfRange)
         const InputError e = error_of(text);
         expect_located(e, line_of(text, "amg_reuse_steps = 0"), "ppe.amg_reuse_steps");
         EXPECT_TRUE(has(e, "[1, 100]")) << e.what();
+    }
+    {
+        const std::string text = replace(dambreak, "max_iterations = 2000",
+                                         "max_iterations = 2000\namg_reuse_slack = -1");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "amg_reuse_slack = -1"), "ppe.amg_reuse_slack");
+        EXPECT_TRUE(has(e, "[0, 1000]")) << e.what();
     }
     {
         const std::string text = replace(dambreak, "end_time = 1.0", "end_time = 0.0");
@@ -1087,6 +1095,11 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     EXPECT_EQ(reuse.amg_reuse_steps, 1);
     EXPECT_NE(h, isph::io::case_hash(reuse));
     EXPECT_EQ(isph::io::restart_hash(a), isph::io::restart_hash(reuse));
+    // So may ppe.amg_reuse_slack, for the same reason.
+    const CaseConfig slack = parse_case_string(dambreak, "case.toml", {"ppe.amg_reuse_slack=0"});
+    EXPECT_EQ(slack.amg_reuse_slack, 0);
+    EXPECT_NE(h, isph::io::case_hash(slack));
+    EXPECT_EQ(isph::io::restart_hash(a), isph::io::restart_hash(slack));
 }
 
 } // namespace

@@ -1,0 +1,116 @@
+// The AMG hierarchy's reuse across steps (IsphScheme::solve_ppe_reusing_amg): when a kept
+// hierarchy is rebuilt (ppe.amg_reuse_steps, ppe.amg_reuse_slack; docs/linsolve.md).
+#include "isph/app/setup.hpp"
+#include "isph/io/case_file.hpp"
+#include "isph/scheme/isph_scheme.hpp"
+#include "scheme_test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <vector>
+
+using namespace isph;
+
+namespace
+{
+
+// A 0.4 m x 0.6 m column released in a 1.2 m tank: 1 200 fluid particles, so the PPE has a
+// hierarchy of several levels (one level is never kept).
+const char* collapse = R"(
+[case]
+name = "reuse"
+dimensions = 2
+end_time = 0.1
+[particles]
+spacing = 0.02
+[time]
+dt = 0.002
+[[fluid_region]]
+box = { min = [0.0, 0.0], max = [0.4, 0.6] }
+[[wall]]
+name = "tank"
+box = { min = [0.0, 0.0], max = [1.2, 0.8] }
+side = "inside"
+open_top = true
+)";
+
+struct Solve
+{
+    int iterations;
+    bool fresh;
+};
+
+/// The PPE solves of `steps` steps of the collapse with the given reuse settings.
+std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
+{
+    const auto config = io::parse_case_string(collapse, "reuse.toml");
+    auto setup = app::build_setup<2>(config);
+    auto p = test::basic_parameters<2>(setup, 0.02, 0.026);
+    p.gravity = Vec<2>(0.0, -9.81);
+    p.solver.preconditioner = "amg";
+    p.amg_reuse_steps = reuse_steps;
+    p.amg_reuse_slack = reuse_slack;
+    scheme::IsphScheme<2> scheme(p, setup.bodies);
+    auto& ps = setup.ps;
+    for (auto& m : ps.mass)
+        m = scheme.particle_mass();
+    std::vector<Solve> out;
+    Real t = 0;
+    for (int s = 0; s < steps; ++s)
+    {
+        const auto report = scheme.step(ps, t, 0.002);
+        t += 0.002;
+        EXPECT_TRUE(report.solver.converged) << "step " << s;
+        out.push_back({report.solver.iterations, report.solver.preconditioner_fresh});
+    }
+    return out;
+}
+
+/// Checks the rule on a sequence of solves: the first builds; a kept hierarchy serves at most
+/// reuse_steps solves; and it is never kept after a solve that took more than `slack`
+/// iterations above the solve that built it. Returns the number of builds.
+int check_rule(const std::vector<Solve>& s, int reuse_steps, int slack)
+{
+    EXPECT_TRUE(s.front().fresh);
+    int builds = 0, age = 0, fresh_iterations = 0;
+    for (std::size_t k = 0; k < s.size(); ++k)
+    {
+        if (s[k].fresh)
+        {
+            ++builds;
+            age = 0;
+            fresh_iterations = s[k].iterations;
+        }
+        else
+        {
+            EXPECT_LT(age, reuse_steps) << "solve " << k << " kept a hierarchy past its age";
+            EXPECT_LE(s[k - 1].iterations, fresh_iterations + slack)
+                << "solve " << k << " kept a hierarchy after a solve beyond the slack";
+        }
+        ++age;
+    }
+    return builds;
+}
+
+TEST(SchemeAmgReuse, HierarchyIsKeptWithinItsAgeAndSlackAndRebuiltBeyond)
+{
+    constexpr int steps = 24;
+    // A slack no solve reaches: only the age decides (no wave of new unknowns in 48 ms of the
+    // collapse), so exactly every 4th solve builds.
+    const auto by_age = solves(4, 1000, steps);
+    EXPECT_EQ(check_rule(by_age, 4, 1000), steps / 4);
+    for (std::size_t k = 0; k < by_age.size(); ++k)
+        EXPECT_EQ(by_age[k].fresh, k % 4 == 0) << "solve " << k;
+    // No slack: any solve above the fresh count rebuilds, so no fewer builds than by age.
+    const auto strict = solves(4, 0, steps);
+    const int strict_builds = check_rule(strict, 4, 0);
+    EXPECT_GE(strict_builds, steps / 4);
+    std::printf("amg reuse: %d builds in %d solves by age, %d with no slack\n", steps / 4, steps,
+                strict_builds);
+    // amg_reuse_steps = 1 builds at every solve.
+    const auto every = solves(1, 4, 6);
+    EXPECT_EQ(check_rule(every, 1, 4), 6);
+}
+
+} // namespace
