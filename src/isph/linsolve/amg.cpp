@@ -490,9 +490,23 @@ template <class Matrix> bool diagonal_first(const Matrix& a)
     return true;
 }
 
-template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a)
+/// 1 / a_ii per row. `first` (diagonal_first(a)): every row's diagonal is its first entry, the
+/// only one of its column (columns are unique per row), so it is read there, not searched for:
+/// the same value (0 + a_ii is a_ii exactly), a twentieth of the pass (0.26 ms -> about 0.02 ms
+/// on the 2D dam break's PPE, one thread; it runs at every refresh of a kept hierarchy).
+template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a, bool first)
 {
     std::vector<Real> d(us(a.rows));
+    if (first)
+    {
+        for_each_index(a.rows,
+                       [&](Index i)
+                       {
+                           const Real diagonal = a.values[us(a.offsets[us(i)])];
+                           d[us(i)] = 1 / safe_pivot(diagonal);
+                       });
+        return d;
+    }
     for_each_index(a.rows,
                    [&](Index i)
                    {
@@ -618,9 +632,9 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
     while (true)
     {
         Level& l = levels_.back();
-        l.inv_diag = l.a->visit([](const auto& m) { return inverse_diagonal(m); });
-        l.diagonal_first = options_.diagonal_first_path &&
-                           l.a->visit([](const auto& m) { return diagonal_first(m); });
+        const bool first = l.a->visit([](const auto& m) { return diagonal_first(m); });
+        l.inv_diag = l.a->visit([&](const auto& m) { return inverse_diagonal(m, first); });
+        l.diagonal_first = options_.diagonal_first_path && first;
         auto schedule = l.a->visit([](const auto& m) { return colour_blocks(m); });
         l.block_order = std::move(schedule.block_order);
         l.colour_start = std::move(schedule.colour_start);
@@ -713,9 +727,9 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     l.p = std::move(p);
     l.r = transpose(l.p);
     l.a = a_ref;
-    l.inv_diag = a_ref.visit([](const auto& m) { return inverse_diagonal(m); });
-    l.diagonal_first = options_.diagonal_first_path &&
-                       a_ref.visit([](const auto& m) { return diagonal_first(m); });
+    const bool first = a_ref.visit([](const auto& m) { return diagonal_first(m); });
+    l.inv_diag = a_ref.visit([&](const auto& m) { return inverse_diagonal(m, first); });
+    l.diagonal_first = options_.diagonal_first_path && first;
     auto schedule = a_ref.visit([](const auto& m) { return colour_blocks(m); });
     l.block_order = std::move(schedule.block_order);
     l.colour_start = std::move(schedule.colour_start);
