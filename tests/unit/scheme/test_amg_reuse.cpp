@@ -15,8 +15,9 @@ using namespace isph;
 namespace
 {
 
-// A 0.4 m x 0.6 m column released in a 1.2 m tank: 1 200 fluid particles, so the PPE has a
-// hierarchy of several levels (one level is never kept).
+// A 0.4 m x 0.6 m column released in a 1.2 m tank: 600 fluid particles and their wet walls,
+// enough unknowns (above AmgOptions::max_coarse) for a hierarchy of several levels (one level
+// is never kept).
 const char* collapse = R"(
 [case]
 name = "reuse"
