@@ -492,8 +492,8 @@ template <class Matrix> bool diagonal_first(const Matrix& a)
 
 /// 1 / a_ii per row. `first` (diagonal_first(a)): every row's diagonal is its first entry, the
 /// only one of its column (columns are unique per row), so it is read there, not searched for:
-/// the same value (0 + a_ii is a_ii exactly), a twentieth of the pass (0.26 ms -> about 0.02 ms
-/// on the 2D dam break's PPE, one thread; it runs at every refresh of a kept hierarchy).
+/// the same value (0 + a_ii is a_ii exactly), a fifth of the pass's time (0.26 -> 0.05 ms on
+/// the 2D dam break's PPE, one thread; it runs at every refresh of a kept hierarchy).
 template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a, bool first)
 {
     std::vector<Real> d(us(a.rows));

@@ -457,6 +457,11 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
             a.offsets.push_back(a.nonzeros());
         }
     }
+    // Every row starts with its diagonal (as the PPE's do), so the hierarchy takes 1/a_ii from
+    // each row's first entry (inverse_diagonal's fast path) and sweeps by the diagonal-first
+    // path, while the reference below finds a_ii by its column: the comparison checks both.
+    for (Index i = 0; i < a.rows; ++i)
+        ASSERT_EQ(a.cols[a.offsets[i]], i) << "row " << i;
     const auto n = static_cast<std::size_t>(a.rows);
     std::vector<Real> b(n);
     std::uint32_t state = 11;

@@ -68,26 +68,31 @@ std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
     return out;
 }
 
-/// Checks the rule on a sequence of solves: the first builds; a kept hierarchy serves at most
-/// reuse_steps solves; and it is never kept after a solve that took more than `slack`
-/// iterations above the solve that built it. Returns the number of builds.
+/// Checks the rule on a sequence of solves, solve by solve, from the iteration counts alone:
+/// the first builds; after it, solve k builds afresh exactly when the hierarchy has served
+/// reuse_steps solves or solve k - 1 took more than `slack` iterations above the solve that
+/// built it. (The rule's other two causes, a tenth of the unknowns new and a kept hierarchy
+/// that fails to converge, do not occur in the first 48 ms of this collapse: a build they caused
+/// would show here as a solve built against the prediction.) Returns the number of builds.
 int check_rule(const std::vector<Solve>& s, int reuse_steps, int slack)
 {
     EXPECT_TRUE(s.front().fresh);
     int builds = 0, age = 0, fresh_iterations = 0;
     for (std::size_t k = 0; k < s.size(); ++k)
     {
+        if (k > 0)
+        {
+            const bool expected =
+                age >= reuse_steps || s[k - 1].iterations > fresh_iterations + slack;
+            EXPECT_EQ(s[k].fresh, expected)
+                << "solve " << k << ": age " << age << ", previous solve " << s[k - 1].iterations
+                << " iterations against " << fresh_iterations << " + slack " << slack;
+        }
         if (s[k].fresh)
         {
             ++builds;
             age = 0;
             fresh_iterations = s[k].iterations;
-        }
-        else
-        {
-            EXPECT_LT(age, reuse_steps) << "solve " << k << " kept a hierarchy past its age";
-            EXPECT_LE(s[k - 1].iterations, fresh_iterations + slack)
-                << "solve " << k << " kept a hierarchy after a solve beyond the slack";
         }
         ++age;
     }
@@ -103,10 +108,12 @@ TEST(SchemeAmgReuse, HierarchyIsKeptWithinItsAgeAndSlackAndRebuiltBeyond)
     EXPECT_EQ(check_rule(by_age, 4, 1000), steps / 4);
     for (std::size_t k = 0; k < by_age.size(); ++k)
         EXPECT_EQ(by_age[k].fresh, k % 4 == 0) << "solve " << k;
-    // No slack: any solve above the fresh count rebuilds, so no fewer builds than by age.
+    // No slack: any solve above the fresh count rebuilds. The collapse must take such a solve at
+    // least once (measured: 7 builds against the age's 6), else this run would not exercise the
+    // slack at all.
     const auto strict = solves(4, 0, steps);
     const int strict_builds = check_rule(strict, 4, 0);
-    EXPECT_GE(strict_builds, steps / 4);
+    EXPECT_GT(strict_builds, steps / 4);
     std::printf("amg reuse: %d builds in %d solves by age, %d with no slack\n", steps / 4, steps,
                 strict_builds);
     // amg_reuse_steps = 1 builds at every solve.
