@@ -391,6 +391,10 @@ def one_run(root, isph, case, spacing, threads, outdir):
         "ppe_matrix_pass_s": timing.get("ppe_matrix_pass_s"),
         "ppe_matrix_bytes": timing.get("ppe_matrix_bytes"),
         "ppe_matrix_bandwidth_GB_s": timing.get("ppe_matrix_bandwidth_GB_s"),
+        # The same passes split: products (Krylov, residuals, restrictions, prolongations) and
+        # sweeps (smoother, ILU(0)); absent from a summary.json older than session 16.
+        "ppe_product_bandwidth_GB_s": timing.get("ppe_product_bandwidth_GB_s"),
+        "ppe_sweep_bandwidth_GB_s": timing.get("ppe_sweep_bandwidth_GB_s"),
     })
     rec.update(series_accuracy(os.path.join(outdir, "series.csv")))
     ps = steps * fluid
@@ -595,14 +599,19 @@ def render(res, results_rel):
                      "the achieved bandwidth. Matrices smaller than the last-level cache can beat "
                      "STREAM's 2 GiB arrays.")
             L.append("")
-            L.append("| case | dp (m) | threads | PPE matrix bytes (GB) | in passes (s) | of the PPE solve | GB/s | of STREAM, same threads |")
-            L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
+            L.append("The last two columns split the passes into the products (Krylov products, "
+                     "residuals, restrictions, prolongations) and the smoother's sweeps, whose rows "
+                     "each wait for the rows before them.")
+            L.append("")
+            L.append("| case | dp (m) | threads | PPE matrix bytes (GB) | in passes (s) | of the PPE solve | GB/s | of STREAM, same threads | products GB/s | sweeps GB/s |")
+            L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
             for r in bw:
                 solve = r["phase_s"].get("ppe_solve")
                 frac = (r["ppe_matrix_bandwidth_GB_s"] / best[r["threads"]]) if r["threads"] in best else None
                 L.append(f"| {r['case']} | {r['spacing_m']:g} | {r['threads']} | {r['ppe_matrix_bytes'] / 1e9:.3g} | "
                          f"{r['ppe_matrix_pass_s']:.2f} | {f(solve and 100 * r['ppe_matrix_pass_s'] / solve, '{:.0f}')} % | "
-                         f"{r['ppe_matrix_bandwidth_GB_s']:.1f} | **{f(frac and 100 * frac, '{:.0f}')} %** |")
+                         f"{r['ppe_matrix_bandwidth_GB_s']:.1f} | **{f(frac and 100 * frac, '{:.0f}')} %** | "
+                         f"{f(r.get('ppe_product_bandwidth_GB_s'), '{:.1f}')} | {f(r.get('ppe_sweep_bandwidth_GB_s'), '{:.1f}')} |")
     else:
         L.append(f"Not measured: {st.get('error', 'no result')}.")
     L.append("")
@@ -790,8 +799,19 @@ def render(res, results_rel):
     bwr = [r for r in runs if r.get("ppe_matrix_bandwidth_GB_s") and r["threads"] in st_best]
     if bwr:
         big = max(bwr, key=lambda r: (r["threads"], r.get("ppe_matrix_bytes") or 0, r["particles_total"]))
+        prod = big.get("ppe_product_bandwidth_GB_s")
+        prod_text = (f"; the products alone {100 * prod / st_best[big['threads']]:.0f} %" if prod else "")
+        # The run with the largest matrix (most particles) is the one whose matrix least fits
+        # in the caches: its figure is the memory system's, the others' partly the caches'.
+        wide = max(bwr, key=lambda r: (r["threads"], r["particles_total"]))
+        wide_prod = wide.get("ppe_product_bandwidth_GB_s")
+        wide_text = (f"; largest matrix ({wide['case']} {wide['spacing_m']:g} m): all passes "
+                     f"{100 * wide['ppe_matrix_bandwidth_GB_s'] / st_best[wide['threads']]:.0f} %"
+                     + (f", products {100 * wide_prod / st_best[wide['threads']]:.0f} %" if wide_prod else "")
+                     if wide is not big else "")
         L.append(f"| PPE sparse products >= 50 % of STREAM | largest 2-thread run ({big['case']} {big['spacing_m']:g} m): "
-                 f"{100 * big['ppe_matrix_bandwidth_GB_s'] / st_best[big['threads']]:.0f} % (lower bound, table above) |")
+                 f"all passes {100 * big['ppe_matrix_bandwidth_GB_s'] / st_best[big['threads']]:.0f} %{prod_text}{wide_text} "
+                 "(lower bounds, table above) |")
     else:
         L.append("| PPE sparse products >= 50 % of STREAM | not measured |")
     L.append("")

@@ -1192,6 +1192,19 @@ private:
         timing["ppe_matrix_bytes"] = ppe_traffic_.bytes;
         timing["ppe_matrix_bandwidth_GB_s"] =
             ppe_traffic_.seconds > 0 ? ppe_traffic_.bytes / ppe_traffic_.seconds / 1e9 : 0.0;
+        // The same split into the products (Krylov products, residuals, restrictions,
+        // prolongations) and the sweeps (smoother, ILU(0)), whose rows wait on each other.
+        const double product_s = ppe_traffic_.product_pass_seconds();
+        timing["ppe_product_pass_s"] = product_s;
+        timing["ppe_product_bytes"] = ppe_traffic_.product_pass_bytes();
+        timing["ppe_product_bandwidth_GB_s"] =
+            product_s > 0 ? ppe_traffic_.product_pass_bytes() / product_s / 1e9 : 0.0;
+        timing["ppe_sweep_pass_s"] = ppe_traffic_.sweep_seconds;
+        timing["ppe_sweep_bytes"] = ppe_traffic_.sweep_bytes;
+        timing["ppe_sweep_bandwidth_GB_s"] =
+            ppe_traffic_.sweep_seconds > 0
+                ? ppe_traffic_.sweep_bytes / ppe_traffic_.sweep_seconds / 1e9
+                : 0.0;
         timing["per_particle_step_s"] =
             steps > 0 ? wall / (double(steps) * std::max<Index>(1, ps.n_fluid)) : 0.0;
         j["timing"] = timing;

@@ -1026,10 +1026,10 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
         }
     }
     // A product's bytes, plus b and 1/a_ii read (and x written first for a start from zero).
-    traffic_.seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
-    traffic_.bytes += product_bytes(a) +
-                      static_cast<double>(n) * (start == SweepStart::zero ? 3 : 2) * sizeof(Real);
+    traffic_.add_sweep(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count(),
+        product_bytes(a) +
+            static_cast<double>(n) * (start == SweepStart::zero ? 3 : 2) * sizeof(Real));
 }
 
 void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const

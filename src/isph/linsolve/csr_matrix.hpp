@@ -106,17 +106,42 @@ std::pair<Index, Index> balanced_rows(const Index* offsets, Index rows, int thre
 /// Time and compulsory memory traffic of sparse-matrix passes (products, smoother sweeps,
 /// triangular solves): bytes over seconds is the achieved bandwidth the benchmark compares with
 /// STREAM (issue 4).
+/// The sweeps (AMG smoother, ILU(0) triangular solves) are also counted on their own: each row
+/// there waits for the rows before it, so they are bound by that chain, not by the memory
+/// system; the products are all passes minus the sweeps (summary.json reports both).
 struct MatrixTraffic
 {
     double seconds = 0;
     double bytes = 0;
+    double sweep_seconds = 0; ///< of `seconds`, in sweeps
+    double sweep_bytes = 0;   ///< of `bytes`, moved by sweeps
 
     MatrixTraffic& operator+=(const MatrixTraffic& o)
     {
         seconds += o.seconds;
         bytes += o.bytes;
+        sweep_seconds += o.sweep_seconds;
+        sweep_bytes += o.sweep_bytes;
         return *this;
     }
+    MatrixTraffic& operator-=(const MatrixTraffic& o)
+    {
+        seconds -= o.seconds;
+        bytes -= o.bytes;
+        sweep_seconds -= o.sweep_seconds;
+        sweep_bytes -= o.sweep_bytes;
+        return *this;
+    }
+    /// A sweep's time and bytes, added to the totals and to the sweeps' share.
+    void add_sweep(double pass_seconds, double pass_bytes)
+    {
+        seconds += pass_seconds;
+        bytes += pass_bytes;
+        sweep_seconds += pass_seconds;
+        sweep_bytes += pass_bytes;
+    }
+    double product_pass_seconds() const { return seconds - sweep_seconds; }
+    double product_pass_bytes() const { return bytes - sweep_bytes; }
 };
 
 /// Bytes a product y = A x must move at least: every stored entry (value and column index)

@@ -349,13 +349,12 @@ public:
         {
             const auto start = std::chrono::steady_clock::now();
             apply_ilu0(r, z);
-            ilu_traffic_.seconds +=
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             // The factors once (values, columns, offsets and the two split positions), r read,
-            // z written and read back, 1/u_ii read.
-            ilu_traffic_.bytes +=
+            // z written and read back, 1/u_ii read. Two triangular sweeps.
+            ilu_traffic_.add_sweep(
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
                 static_cast<double>(values_.size()) * (sizeof(Real) + sizeof(Index)) +
-                static_cast<double>(n_) * (3 * sizeof(Index) + 4 * sizeof(Real));
+                    static_cast<double>(n_) * (3 * sizeof(Index) + 4 * sizeof(Real)));
             break;
         }
         case PreconditionerKind::amg:
@@ -921,8 +920,7 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
         MatrixTraffic preconditioner_traffic = m.traffic();
         if (amg) // a kept hierarchy counts all its applies: only this solve's are added
         {
-            preconditioner_traffic.seconds -= traffic_before.seconds;
-            preconditioner_traffic.bytes -= traffic_before.bytes;
+            preconditioner_traffic -= traffic_before;
         }
         traffic += preconditioner_traffic;
     }

@@ -646,3 +646,43 @@ TEST(Amg, SweepPrefetchListsEveryGroupOfXABlockReadsOutsideItself)
     EXPECT_GT(listed, 0u);
     omp_set_num_threads(before);
 }
+
+// The smoother's sweeps are counted on their own in the traffic (issue 4's STREAM target is for
+// the products; a sweep is bound by its chain of rows). With no pre-sweep and two post-sweeps,
+// a cycle sweeps every level above the dense one twice from x as it is: each sweep moves the
+// level's product bytes plus b and 1/a_ii. With one sweep each side the first starts from zero
+// and also writes x. The rest of the traffic (restrictions, prolongations, residuals) is the
+// products', and every figure is exact arithmetic on the sizes.
+TEST(Amg, TrafficCountsTheSweepsApartFromTheProducts)
+{
+    const Problem p = poisson(2, 64);
+    for (const int pre : {0, 1})
+    {
+        isph::linsolve::AmgOptions options;
+        options.pre_sweeps = pre;
+        options.post_sweeps = pre == 0 ? 2 : 1;
+        const isph::linsolve::AmgHierarchy h(p.a, options);
+        ASSERT_GE(h.levels(), 2);
+        std::vector<Real> z(p.b.size());
+        const int cycles = 3;
+        for (int c = 0; c < cycles; ++c)
+            h.apply(p.b, z);
+        double sweep_bytes = 0;
+        for (int k = 0; k + 1 < h.levels(); ++k)
+        {
+            const double n = static_cast<double>(h.level_operator(k).rows());
+            const double product = isph::linsolve::product_bytes(h.level_operator(k));
+            sweep_bytes +=
+                pre == 0 ? 2 * (product + 2 * n * sizeof(Real))
+                         : (product + 3 * n * sizeof(Real)) + (product + 2 * n * sizeof(Real));
+        }
+        // The coarsest level here is solved by the dense LU (no sweeps), as asserted.
+        ASSERT_LE(h.level_rows().back(), 1500);
+        const auto& t = h.traffic();
+        EXPECT_DOUBLE_EQ(t.sweep_bytes, cycles * sweep_bytes) << pre << " pre-sweeps";
+        EXPECT_GT(t.product_pass_bytes(), 0.0);
+        EXPECT_GT(t.sweep_seconds, 0.0);
+        EXPECT_GT(t.product_pass_seconds(), 0.0);
+        EXPECT_DOUBLE_EQ(t.sweep_bytes + t.product_pass_bytes(), t.bytes);
+    }
+}
