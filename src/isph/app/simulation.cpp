@@ -4,6 +4,7 @@
 #include "isph/app/setup.hpp"
 #include "isph/core/build_info.hpp"
 #include "isph/core/error.hpp"
+#include "isph/core/threads.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/io/checkpoint.hpp"
 #include "isph/io/files.hpp"
@@ -1226,6 +1227,8 @@ private:
                       {"compiler", ISPH_COMPILER},
                       {"threads", omp_get_max_threads()},
                       {"omp_environment", omp_environment},
+                      // Loops smaller than this ran on one thread (core/threads.hpp).
+                      {"parallel_min_work", parallel_min_work()},
                       {"malloc_environment", malloc_environment},
                       {"transparent_huge_pages", transparent_huge_pages_mode()}};
         j["case_hash"] = io::case_hash(config_);

@@ -46,7 +46,7 @@ constexpr int fallback_sweeps = 20;
 
 template <class F> void for_each_index(Index n, F&& f)
 {
-#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work())
     for (Index i = 0; i < n; ++i)
         f(i);
 }
@@ -108,7 +108,7 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
     c.columns = columns;
     c.offsets.assign(us(rows) + 1, 0);
     std::vector<Index> first_row;
-#pragma omp parallel if (expected_work >= parallel_min_work)
+#pragma omp parallel if (expected_work >= parallel_min_work())
     {
         const auto [thread, threads] = thread_in_team();
 #pragma omp single
@@ -152,7 +152,7 @@ template <class MatrixA> CsrMatrix multiply_matrices(const MatrixA& a, const Csr
     c.rows = a.rows;
     c.columns = b.columns;
     c.offsets.assign(us(a.rows) + 1, 0);
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work())
     {
         std::vector<Index> mark(us(b.columns), -1);
 #pragma omp for schedule(static)
@@ -179,7 +179,7 @@ template <class MatrixA> CsrMatrix multiply_matrices(const MatrixA& a, const Csr
         c.offsets[us(i) + 1] += c.offsets[us(i)];
     c.cols.resize(us(c.offsets.back()));
     c.values.resize(us(c.offsets.back()));
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work())
     {
         // Each entry is summed in double (sum[j]) and rounded to the stored precision once.
         std::vector<Index> mark(us(b.columns), -1);
@@ -228,7 +228,7 @@ CsrMatrix transpose(const CsrMatrix& a)
     t.values.resize(a.values.size());
     std::vector<std::vector<Index>> next;
     std::vector<Index> first_row;
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work())
     {
         const auto [thread, threads] = thread_in_team();
 #pragma omp single
@@ -407,8 +407,9 @@ CsrMatrix smoothed_prolongator(const Matrix& a, const std::vector<Real>& inv_dia
                                Real tau)
 {
     Real rho = 0; // a maximum: the same for any order of evaluation
-#pragma omp parallel for schedule(static) reduction(max                                            \
-                                                    : rho) if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel for schedule(static)                                                          \
+    reduction(max                                                                                  \
+              : rho) if (a.nonzeros() >= parallel_min_work())
     for (Index i = 0; i < a.rows; ++i)
     {
         Real sum = 0;
@@ -544,7 +545,7 @@ template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
     // that its rows read, each once, in order of first appearance.
     std::vector<std::vector<Index>> reads(us(blocks));
     std::vector<std::vector<ColumnIndex>> remote(us(blocks));
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work())
     {
         std::vector<Index> seen(us(blocks), -1);
         std::vector<Index> seen_line(us(n / 8 + 1), -1);
@@ -868,7 +869,7 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     // products instead of 1 on one thread (docs/benchmarks.md, session 13). Each thread takes the
     // same share of every colour's blocks (its fraction of them, in block order), so the rows a
     // thread writes stay near the rows the products give it (balanced_rows) and in its own cache.
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work && sweep_pays_in_parallel(l))
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work() && sweep_pays_in_parallel(l))
     {
         const auto [thread, threads] = thread_in_team();
         if (start == SweepStart::zero)

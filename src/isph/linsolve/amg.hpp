@@ -115,7 +115,7 @@ public:
     bool sweeps_in_parallel(int k) const
     {
         const Level& l = levels_.at(static_cast<std::size_t>(k));
-        return l.a->nonzeros() >= parallel_min_work && sweep_pays_in_parallel(l);
+        return l.a->nonzeros() >= parallel_min_work() && sweep_pays_in_parallel(l);
     }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;

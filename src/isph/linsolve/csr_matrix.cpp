@@ -49,7 +49,7 @@ namespace
 template <class Value, class Finish>
 void for_each_row_product(const BasicCsrMatrix<Value>& a, std::span<const Real> x, Finish&& finish)
 {
-#pragma omp parallel if (a.nonzeros() >= parallel_min_work)
+#pragma omp parallel if (a.nonzeros() >= parallel_min_work())
     {
         // Addresses read inside the region, so that they stay in registers (cf. amg.cpp's
         // smoother).

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "isph/core/default_init_allocator.hpp"
+#include "isph/core/threads.hpp"
 #include "isph/core/types.hpp"
 
 #include <cstdint>
@@ -13,11 +14,9 @@
 namespace isph::linsolve
 {
 
-/// Loops with less work than this (entries touched) run on the calling thread only: waking the
-/// OpenMP team costs more than the loop (measured 5-50 us per parallel region with a passive
-/// wait policy, against ~1 ns per entry). Serial and parallel runs give the same bits (every
-/// loop guarded by it is element- or row-wise, or sums fixed blocks).
-constexpr Index parallel_min_work = 16384;
+/// Loops with less work than parallel_min_work() (entries touched) run on the calling thread
+/// only (core/threads.hpp says how it was chosen).
+using isph::parallel_min_work;
 
 /// Column index of a CSR matrix entry.
 using ColumnIndex = std::int32_t;

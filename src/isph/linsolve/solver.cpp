@@ -170,7 +170,7 @@ void check_system(const BasicCsrMatrix<Value>& a, ConstVector b, ConstVector x)
 /// Applies f(i) for i in [0, n), OpenMP static schedule (element-wise, so deterministic).
 template <class F> void for_each_index(Index n, F&& f)
 {
-#pragma omp parallel for schedule(static) if (n >= parallel_min_work)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work())
     for (Index i = 0; i < n; ++i)
         f(i);
 }
@@ -266,7 +266,7 @@ private:
         const Index n = n_;
         const Index blocks = blocks_;
         const Index* const split = split_;
-#pragma omp parallel if (n >= parallel_min_work)
+#pragma omp parallel if (n >= parallel_min_work())
         {
 #ifdef _OPENMP
             const int thread = omp_get_thread_num(), threads = omp_get_num_threads();

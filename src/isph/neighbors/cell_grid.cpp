@@ -1,6 +1,7 @@
 #include "isph/neighbors/cell_grid.hpp"
 
 #include "isph/core/block_buffer.hpp"
+#include "isph/core/threads.hpp"
 
 #include <omp.h>
 
@@ -75,9 +76,11 @@ template <int Dim> bool CellGrid<Dim>::contains(const Vec<Dim>& x) const
 namespace
 {
 
-/// Loops over fewer items than this run on the calling thread: waking the OpenMP team costs
-/// more (the same threshold as linsolve::parallel_min_work, which says how it was measured).
-constexpr std::size_t parallel_min_items = 16384;
+/// Loops over fewer items than this run on the calling thread (core/threads.hpp).
+std::size_t parallel_min_items()
+{
+    return static_cast<std::size_t>(parallel_min_work());
+}
 /// The same for the list builder, counted in queries: each query tests the points of 3^Dim
 /// cells (about 60 in 2D, 200 in 3D at h = 1.3 dp), so a few hundred queries are already more
 /// work than waking the team costs. At 16 384 the wall markers' list of the 2D flume at
@@ -103,7 +106,7 @@ void stable_counting_sort(std::span<const Index> key, Index key_count, std::vect
     if (start)
         start->resize(keys + 1);
     order.resize(n);
-    const int threads = std::max(n, keys) < parallel_min_items ? 1 : omp_get_max_threads();
+    const int threads = std::max(n, keys) < parallel_min_items() ? 1 : omp_get_max_threads();
     // Not value-initialised: each thread zeroes its own histogram.
     const auto count =
         std::make_unique_for_overwrite<Index[]>(keys * static_cast<std::size_t>(threads));
@@ -159,7 +162,7 @@ std::vector<Index> CellGrid<Dim>::sort_order(std::span<const Vec<Dim>> points) c
     // Counting sort: stable, O(N + cells); keeps memory order = space order.
     const auto n = points.size();
     const auto cell = std::make_unique_for_overwrite<Index[]>(n); // every entry written below
-#pragma omp parallel for schedule(static) if (n >= parallel_min_items)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_items())
     for (std::size_t a = 0; a < n; ++a)
         cell[a] = z_rank_[static_cast<std::size_t>(cell_of(points[a]))];
     std::vector<Index> order;
@@ -172,7 +175,7 @@ template <int Dim> void CellGrid<Dim>::bin(std::span<const Vec<Dim>> points)
     points_ = points;
     const auto n = points.size();
     const auto cell = std::make_unique_for_overwrite<Index[]>(n); // every entry written below
-#pragma omp parallel for schedule(static) if (n >= parallel_min_items)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_items())
     for (std::size_t a = 0; a < n; ++a)
         cell[a] = cell_of(points[a]);
     stable_counting_sort(std::span<const Index>(cell.get(), n), cell_count_, &cell_start_, binned_);

@@ -1,5 +1,7 @@
 #include "isph/particles/particle_set.hpp"
 
+#include "isph/core/threads.hpp"
+
 #include <memory>
 
 namespace isph::particles
@@ -10,18 +12,18 @@ namespace
 // Apply `order` to the slice [begin, begin + order.size()) of v.
 template <class T> void permute_range(std::vector<T>& v, Index begin, std::span<const Index> order)
 {
-    // Element-wise, so the threads change nothing but the speed (below 16384 entries serial:
-    // waking the team would cost more, see linsolve::parallel_min_work).
+    // Element-wise, so the threads change nothing but the speed (small slices serial: waking
+    // the team would cost more, see core/threads.hpp).
     const auto n = static_cast<std::ptrdiff_t>(order.size());
     // Not value-initialised (every entry is written below): a std::vector's zero-fill of each
     // field was a serial memset on the main thread at every re-sort, while the other threads
     // waited (docs/benchmarks.md, session 11).
     const auto tmp = std::make_unique_for_overwrite<T[]>(order.size());
-#pragma omp parallel for schedule(static) if (n >= 16384)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work())
     for (std::ptrdiff_t a = 0; a < n; ++a)
         tmp[static_cast<std::size_t>(a)] =
             v[static_cast<std::size_t>(begin + order[static_cast<std::size_t>(a)])];
-#pragma omp parallel for schedule(static) if (n >= 16384)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_work())
     for (std::ptrdiff_t a = 0; a < n; ++a)
         v[static_cast<std::size_t>(begin + a)] = tmp[static_cast<std::size_t>(a)];
 }

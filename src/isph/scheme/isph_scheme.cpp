@@ -216,7 +216,7 @@ template <int Dim> void IsphScheme<Dim>::collect_fluid_wall_pairs(Index n_fluid)
     // order (list order for any thread count).
     std::vector<std::vector<std::pair<Index, Index>>> runs;
     std::vector<std::size_t> at;
-#pragma omp parallel if (n_fluid >= linsolve::parallel_min_work)
+#pragma omp parallel if (n_fluid >= parallel_min_work())
     {
         const int threads = omp_get_num_threads(), t = omp_get_thread_num();
 #pragma omp single
@@ -555,7 +555,7 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     matrix.rows = m;
     matrix.columns = m;
     matrix.offsets.assign(us(m) + 1, 0);
-#pragma omp parallel for schedule(dynamic, 256) if (n >= linsolve::parallel_min_work)
+#pragma omp parallel for schedule(dynamic, 256) if (n >= parallel_min_work())
     for (Index i = 0; i < n; ++i)
     {
         const Index row = unknown_[us(i)];

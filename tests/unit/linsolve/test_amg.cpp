@@ -599,7 +599,7 @@ TEST(Amg, SweepsOnOneThreadWhereTheColoursCannotBeShared)
     for (const Case c : {Case{2, false}, Case{6, false}, Case{8, true}, Case{40, true}})
     {
         const CsrMatrix a = banded(c.blocks * isph::linsolve::AmgHierarchy::smoother_block_rows);
-        ASSERT_GE(a.nonzeros(), isph::linsolve::parallel_min_work);
+        ASSERT_GE(a.nonzeros(), isph::parallel_min_work());
         const isph::linsolve::AmgHierarchy h(a, one_level);
         const auto [order, start] = h.smoother_colours(0);
         ASSERT_EQ(start.size(), 3u) << c.blocks << " blocks: two colours";
