@@ -562,7 +562,7 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
 TEST(Amg, SweepsOnOneThreadWhereTheColoursCannotBeShared)
 {
     // A banded matrix (half-bandwidth 20, 41 entries a row: every size here is above the
-    // parallel threshold of 16 384 entries). Its 512-row blocks couple only with their
+    // parallel threshold, core/threads.hpp). Its 512-row blocks couple only with their
     // neighbours, so they take two colours, alternating: B blocks give two colours of B / 2.
     // On two threads a colour's critical path is ceil(B / 4) blocks; the team shares the sweep
     // only where the two colours' paths together are at most 1/1.75 of the blocks.
