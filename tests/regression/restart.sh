@@ -2,7 +2,7 @@
 # Restart regression (issue 5): a run of N steps and a run stopped at a checkpoint and restarted
 # give bit-identical series, gauges, probes, frames and final state; SIGTERM stops with exit 5
 # and a checkpoint that restarts to the same result; a changed case, a truncated and a foreign
-# checkpoint are refused with exit 2.
+# checkpoint are refused with exit 2. The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
@@ -24,6 +24,11 @@ same() { # folderA folderB
 #    after the checkpoint are dropped and rewritten).
 "$isph" run "$case_file" --out "$out/straight" "${common[@]}" || { echo "FAIL: straight run"; exit 1; }
 first=$(ls "$out/straight/checkpoints" | grep '^checkpoint_' | head -1)
+# The checkpoint is written at t = 0.1 s whatever the AMG hierarchy's age: this one must hold a
+# kept hierarchy (format 3's amg_* blobs, their names stored as plain bytes), so that the
+# restart below checks that a kept hierarchy is restored exactly.
+grep -q amg_counters "$out/straight/checkpoints/$first" \
+  || { echo "FAIL: $first holds no kept AMG hierarchy; the restart does not exercise one"; fail=1; }
 cp -r "$out/straight" "$out/restarted"
 "$isph" run "$case_file" --out "$out/restarted" "${common[@]}" --restart "$out/restarted/checkpoints/$first" \
   || { echo "FAIL: restart run"; fail=1; }

@@ -317,10 +317,10 @@ public:
                 std::chrono::duration<double>(now - last_checkpoint_wall_).count() >=
                     config_.checkpoint_wall_interval;
             const bool stopping = stop_signal() != 0;
-            // A checkpoint waits for a step after which the PPE's preconditioner is built
-            // afresh (at most ppe.amg_reuse_steps - 1 steps), so that a restart continues with
-            // the same bits as the run that wrote it.
-            if ((by_time || by_wall || stopping) && scheme_.preconditioner_fresh_next_step())
+            // Written after any step: the checkpoint holds the kept AMG hierarchy, so a restart
+            // continues with the same bits (until session 16 it waited for a step after which
+            // the hierarchy was built afresh, up to ppe.amg_reuse_steps - 1 steps).
+            if (by_time || by_wall || stopping)
             {
                 write_forces(); // forces.csv is current at every checkpoint, frames or not
                 write_checkpoint();
@@ -329,7 +329,7 @@ public:
                        next_checkpoint_ <= t_ + 1e-9 * config_.checkpoint_interval)
                     next_checkpoint_ += config_.checkpoint_interval;
             }
-            if (stopping && scheme_.preconditioner_fresh_next_step())
+            if (stopping)
             {
                 write_forces();
                 flush_series();
@@ -385,8 +385,10 @@ private:
             v = c.get<T>(name);
     }
 
-    /// Everything needed to continue bit-identically (docs/running.md).
-    void write_checkpoint()
+    /// Everything needed to continue bit-identically (docs/running.md). `with_preconditioner`
+    /// false leaves out the kept AMG hierarchy (the abort's checkpoint of the last good step:
+    /// the hierarchy is the failed step's).
+    void write_checkpoint(bool with_preconditioner = true)
     {
         const auto& ps = setup_.ps;
         io::Checkpoint c;
@@ -428,6 +430,31 @@ private:
         c.put("csv_bytes",
               std::vector<std::int64_t>{series_->bytes_written(), gauges_->bytes_written(),
                                         probes_->bytes_written()});
+        // The AMG hierarchy kept for the next step (format version 3): with it a checkpoint
+        // can be written after any step and still restart to the same bits.
+        const auto pre = with_preconditioner
+                             ? scheme_.preconditioner_state()
+                             : typename scheme::IsphScheme<Dim>::PreconditionerState{};
+        if (pre.hierarchy)
+        {
+            const auto& h = *pre.hierarchy;
+            c.put("amg_counters",
+                  std::vector<std::int64_t>{pre.age, pre.fresh_iterations, pre.last_iterations,
+                                            static_cast<std::int64_t>(h.coarse_operators.size())});
+            c.put("amg_unknown_of_id", pre.unknown_of_id);
+            auto put_matrix = [&](const std::string& name, const linsolve::CsrMatrix& m)
+            {
+                c.put(name + "_shape", std::vector<std::int64_t>{m.rows, m.columns});
+                c.put(name + "_offsets", m.offsets);
+                c.put(name + "_cols", m.cols);
+                c.put(name + "_values", m.values);
+            };
+            for (std::size_t k = 0; k < h.coarse_operators.size(); ++k)
+            {
+                put_matrix(fmt::format("amg_operator_{}", k + 1), h.coarse_operators[k]);
+                put_matrix(fmt::format("amg_prolongator_{}", k), h.prolongators[k]);
+            }
+        }
         io::make_directories(out_ + "/checkpoints");
         const std::string name = fmt::format("checkpoint_{:09d}.bin", steps_);
         c.write(out_ + "/checkpoints/" + name);
@@ -533,6 +560,52 @@ private:
         steps_ = c.header.step;
         const auto bytes = c.get<std::int64_t>("csv_bytes");
         open_series(&bytes);
+        // A kept AMG hierarchy, if the checkpoint has one (version 3 written before a step
+        // that reuses it; version 2 files were written only before a fresh build).
+        typename scheme::IsphScheme<Dim>::PreconditionerState pre;
+        if (c.has("amg_counters"))
+        {
+            const auto counters = c.get<std::int64_t>("amg_counters");
+            if (counters.size() != 4 || counters[3] < 1 || counters[3] > 64)
+                throw InputError(path, 0, "", "the checkpoint's AMG hierarchy is malformed");
+            pre.age = static_cast<int>(counters[0]);
+            pre.fresh_iterations = static_cast<int>(counters[1]);
+            pre.last_iterations = static_cast<int>(counters[2]);
+            pre.unknown_of_id = c.get<Index>("amg_unknown_of_id");
+            auto get_matrix = [&](const std::string& name)
+            {
+                linsolve::CsrMatrix m;
+                const auto shape = c.get<std::int64_t>(name + "_shape");
+                if (shape.size() != 2)
+                    throw InputError(path, 0, "",
+                                     "the checkpoint's AMG matrix " + name + " is malformed");
+                m.rows = shape[0];
+                m.columns = shape[1];
+                m.offsets = c.get<Index>(name + "_offsets");
+                const auto cols = c.get<linsolve::ColumnIndex>(name + "_cols");
+                const auto values = c.get<Real>(name + "_values");
+                m.cols.assign(cols.begin(), cols.end());
+                m.values.assign(values.begin(), values.end());
+                return m;
+            };
+            linsolve::AmgState h;
+            for (std::int64_t k = 0; k < counters[3]; ++k)
+            {
+                h.coarse_operators.push_back(get_matrix(fmt::format("amg_operator_{}", k + 1)));
+                h.prolongators.push_back(get_matrix(fmt::format("amg_prolongator_{}", k)));
+            }
+            pre.hierarchy = std::move(h);
+            try
+            {
+                scheme_.restore_preconditioner_state(std::move(pre));
+            }
+            catch (const InputError& e)
+            {
+                throw InputError(path, 0, "", e.what());
+            }
+        }
+        else
+            scheme_.restore_preconditioner_state({});
         // The .pvd lists the frames written before the checkpoint; later ones are rewritten.
         pvd_ = std::make_unique<io::PvdSeries>(out_ + "/particles.pvd");
         for (int f = 0; f < frame_ && f < static_cast<int>(frame_times_.size()); ++f)
@@ -1000,7 +1073,7 @@ private:
             if (last_good_.valid)
             {
                 swap_last_good();
-                write_checkpoint();
+                write_checkpoint(false);
                 swap_last_good();
                 kept += fmt::format("; checkpoint of the last good step {} (t = {:.6g} s): "
                                     "--restart {}/checkpoints/latest",

@@ -129,11 +129,13 @@ Checkpoint Checkpoint::read(const std::string& path)
     r.take_string(sizeof(magic));
     Checkpoint c;
     c.header.version = r.take<std::uint32_t>();
-    if (c.header.version != checkpoint_format_version)
+    if (c.header.version < oldest_readable_checkpoint_version ||
+        c.header.version > checkpoint_format_version)
         throw InputError(path, 0, "",
                          fmt::format("checkpoint format version {} cannot be read by this isph, "
-                                     "which reads version {}",
-                                     c.header.version, checkpoint_format_version));
+                                     "which reads version {} (and version {})",
+                                     c.header.version, checkpoint_format_version,
+                                     oldest_readable_checkpoint_version));
     c.header.dimensions = r.take<std::uint32_t>();
     c.header.step = r.take<std::int64_t>();
     c.header.time = r.take<double>();

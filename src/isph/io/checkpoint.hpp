@@ -17,10 +17,15 @@
 namespace isph::io
 {
 
-/// Current checkpoint format version; a file of another version is refused by name.
+/// Current checkpoint format version; a file of another version is refused by name, except
+/// the previous one (oldest_readable_checkpoint_version), whose blobs are a subset.
 /// 1: first format. 2: the case hash in the header covers [checks] and
 /// output.checkpoint_keep (a version-1 file would otherwise be refused as "case differs").
-inline constexpr std::uint32_t checkpoint_format_version = 2;
+/// 3: may hold the kept AMG hierarchy (blobs amg_*), so a checkpoint no longer waits for a step
+/// that builds it afresh; a version-3 file is refused by the binaries that wrote version 2,
+/// which would ignore the hierarchy and continue with other bits.
+inline constexpr std::uint32_t checkpoint_format_version = 3;
+inline constexpr std::uint32_t oldest_readable_checkpoint_version = 2;
 
 /// Header fields of a checkpoint.
 struct CheckpointHeader
@@ -40,8 +45,9 @@ class Checkpoint
 public:
     CheckpointHeader header;
 
-    /// Store a vector of trivially copyable values under `name`.
-    template <class T> void put(const std::string& name, const std::vector<T>& values)
+    /// Store a vector of trivially copyable values under `name` (any allocator).
+    template <class T, class Allocator>
+    void put(const std::string& name, const std::vector<T, Allocator>& values)
     {
         static_assert(std::is_trivially_copyable_v<T>);
         const char* begin = reinterpret_cast<const char*>(values.data());

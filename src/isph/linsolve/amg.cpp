@@ -618,6 +618,15 @@ template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
     return schedule;
 }
 
+/// Moves a schedule into its level (AmgHierarchy::Level, private: deduced here).
+template <class Level> void install(Level& l, SweepSchedule&& schedule)
+{
+    l.block_order = std::move(schedule.block_order);
+    l.colour_start = std::move(schedule.colour_start);
+    l.remote_offsets = std::move(schedule.remote_offsets);
+    l.remote_lines = std::move(schedule.remote_lines);
+}
+
 } // namespace
 
 AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
@@ -636,11 +645,7 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
         const bool first = l.a->visit([](const auto& m) { return diagonal_first(m); });
         l.inv_diag = l.a->visit([&](const auto& m) { return inverse_diagonal(m, first); });
         l.diagonal_first = options_.diagonal_first_path && first;
-        auto schedule = l.a->visit([](const auto& m) { return colour_blocks(m); });
-        l.block_order = std::move(schedule.block_order);
-        l.colour_start = std::move(schedule.colour_start);
-        l.remote_offsets = std::move(schedule.remote_offsets);
-        l.remote_lines = std::move(schedule.remote_lines);
+        install(l, l.a->visit([](const auto& m) { return colour_blocks(m); }));
         const Index n = l.a->rows();
         l.res.resize(us(n));
         if (levels_.size() > 1)
@@ -675,6 +680,71 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
     if (levels_.back().a->rows() <= dense_limit)
         factor_coarse(*levels_.back().a);
     times_.coarse += seconds_since(clock);
+}
+
+AmgHierarchy::AmgHierarchy(AmgState state, const AmgOptions& options) : options_(options)
+{
+    const std::size_t coarse = state.coarse_operators.size();
+    if (coarse == 0 || state.prolongators.size() != coarse)
+        throw InputError("amg restore: " + std::to_string(coarse) + " coarse operators and " +
+                         std::to_string(state.prolongators.size()) +
+                         " prolongators; need as many of each, at least one");
+    auto check_shape = [](const CsrMatrix& m, const char* what, std::size_t k)
+    {
+        if (m.offsets.size() != us(m.rows) + 1 || m.offsets.front() != 0 ||
+            m.cols.size() != us(m.offsets.back()) || m.values.size() != m.cols.size() ||
+            !std::is_sorted(m.offsets.begin(), m.offsets.end()))
+            throw InputError(std::string("amg restore: ") + what + " " + std::to_string(k) +
+                             " is not a consistent CSR matrix");
+        for (const ColumnIndex c : m.cols)
+            if (c < 0 || c >= m.columns)
+                throw InputError(std::string("amg restore: ") + what + " " + std::to_string(k) +
+                                 " has a column outside its " + std::to_string(m.columns));
+    };
+    for (std::size_t k = 0; k < coarse; ++k)
+    {
+        const CsrMatrix& a = state.coarse_operators[k];
+        const CsrMatrix& p = state.prolongators[k];
+        check_shape(a, "coarse operator", k + 1);
+        check_shape(p, "prolongator", k);
+        if (a.rows != a.columns || p.columns != a.rows ||
+            (k > 0 && p.rows != state.coarse_operators[k - 1].rows))
+            throw InputError("amg restore: the shapes of level " + std::to_string(k) + " and " +
+                             std::to_string(k + 1) + " do not match");
+    }
+    levels_.reserve(coarse + 1);
+    levels_.emplace_back(); // the finest: its matrix comes with refresh_finest
+    for (std::size_t k = 0; k < coarse; ++k)
+    {
+        levels_.back().p = std::move(state.prolongators[k]);
+        levels_.back().r = transpose(levels_.back().p);
+        levels_.emplace_back();
+        Level& l = levels_.back();
+        l.a_owned = std::move(state.coarse_operators[k]);
+        l.a = l.a_owned;
+        // As the building constructor does for a coarse level.
+        const bool first = diagonal_first(l.a_owned);
+        l.inv_diag = inverse_diagonal(l.a_owned, first);
+        l.diagonal_first = options_.diagonal_first_path && first;
+        install(l, colour_blocks(l.a_owned));
+        const auto n = us(l.a_owned.rows);
+        l.res.resize(n);
+        l.x.resize(n);
+        l.b.resize(n);
+    }
+    if (levels_.back().a->rows() <= dense_limit)
+        factor_coarse(*levels_.back().a);
+}
+
+AmgState AmgHierarchy::state() const
+{
+    AmgState s;
+    for (std::size_t k = 0; k + 1 < levels_.size(); ++k)
+    {
+        s.prolongators.push_back(levels_[k].p);
+        s.coarse_operators.push_back(levels_[k + 1].a_owned);
+    }
+    return s;
 }
 
 bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old_row)
@@ -731,11 +801,7 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     const bool first = a_ref.visit([](const auto& m) { return diagonal_first(m); });
     l.inv_diag = a_ref.visit([&](const auto& m) { return inverse_diagonal(m, first); });
     l.diagonal_first = options_.diagonal_first_path && first;
-    auto schedule = a_ref.visit([](const auto& m) { return colour_blocks(m); });
-    l.block_order = std::move(schedule.block_order);
-    l.colour_start = std::move(schedule.colour_start);
-    l.remote_offsets = std::move(schedule.remote_offsets);
-    l.remote_lines = std::move(schedule.remote_lines);
+    install(l, a_ref.visit([](const auto& m) { return colour_blocks(m); }));
     l.res.assign(us(a.rows), 0.0);
     fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
@@ -1073,6 +1139,8 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
 
 void AmgHierarchy::apply(ConstVector r, Vector z) const
 {
+    if (!levels_.front().a)
+        throw InputError("amg: a restored hierarchy has no finest matrix until refresh_finest()");
     cycle(0, r, z);
 }
 

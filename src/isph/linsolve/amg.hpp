@@ -63,6 +63,16 @@ struct AmgSetupTimes
     double coarse = 0;      ///< diagonals and the dense LU of the coarsest level
 };
 
+/// What a kept hierarchy needs to be rebuilt exactly elsewhere (a checkpoint): the coarse
+/// levels' operators (levels 1 .. L-1) and the prolongators (levels 0 .. L-2, the finest one in
+/// the numbering of the matrix it was last built or refreshed for). Everything else (restrictions,
+/// diagonals, smoother schedules, the coarsest level's LU) follows from these deterministically.
+struct AmgState
+{
+    std::vector<CsrMatrix> coarse_operators;
+    std::vector<CsrMatrix> prolongators;
+};
+
 /// The hierarchy of one matrix. Build once, apply many times (each apply is one V-cycle).
 class AmgHierarchy
 {
@@ -72,6 +82,11 @@ public:
     /// The coarse levels are double whatever A stores: their entries are sums of many products,
     /// and their rounding in single precision cost iterations (docs/linsolve.md).
     AmgHierarchy(CsrMatrixRef a, const AmgOptions& options = {});
+    /// Rebuilds a hierarchy from state() (at least two levels, shapes consistent; throws
+    /// InputError otherwise) with the same options it was built with. It has no finest matrix
+    /// until refresh_finest() gives it one: apply() before that throws. Applied after the same
+    /// refresh, it gives the same bits as the hierarchy the state was taken from.
+    AmgHierarchy(AmgState state, const AmgOptions& options = {});
     AmgHierarchy(const AmgHierarchy&) = delete; // levels point into their own storage
     AmgHierarchy& operator=(const AmgHierarchy&) = delete;
 
@@ -85,6 +100,9 @@ public:
     /// are kept. A must outlive the hierarchy, as in the constructor. Returns false and leaves
     /// the hierarchy unchanged if it has a single level (a direct solve of the old matrix).
     bool refresh_finest(CsrMatrixRef a, std::span<const Index> old_row);
+
+    /// Copies of what the constructor from AmgState needs.
+    AmgState state() const;
 
     int levels() const { return static_cast<int>(levels_.size()); }
     /// One V-cycle is a symmetric operator for a symmetric A (as CG requires): as many forward

@@ -773,8 +773,8 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
     // step to the next: the hierarchy is kept for up to amg_reuse_steps solves, its finest level
     // re-pointed to the new matrix and its prolongator's rows carried to the new unknowns by
     // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the
-    // run's state, so results are thread-count independent; checkpoints are written only where
-    // the next solve builds afresh (preconditioner_fresh_next_step), so a restart is exact.
+    // run's state, so results are thread-count independent; a checkpoint holds the kept
+    // hierarchy (preconditioner_state), so a restart is exact.
     const Index n = ps.size(), m = ppe_matrix().rows();
     const auto start = std::chrono::steady_clock::now();
     bool fresh = !amg_ || amg_rebuild_next_;
@@ -823,6 +823,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
     if (fresh)
         amg_fresh_iterations_ = report.iterations;
     ++amg_age_;
+    amg_last_iterations_ = report.iterations;
     amg_rebuild_next_ = amg_age_ >= parameters_.amg_reuse_steps ||
                         report.iterations > amg_fresh_iterations_ + parameters_.amg_reuse_slack;
     // Rows of the next step: each particle id's unknown now.
@@ -834,6 +835,40 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
         if (ps.id[us(i)] >= 0)
             unknown_of_id_[static_cast<std::size_t>(ps.id[us(i)])] = unknown_[us(i)];
     return report;
+}
+
+template <int Dim>
+typename IsphScheme<Dim>::PreconditionerState IsphScheme<Dim>::preconditioner_state() const
+{
+    PreconditionerState state;
+    if (preconditioner_fresh_next_step())
+        return state;
+    state.hierarchy = amg_->state();
+    state.age = amg_age_;
+    state.fresh_iterations = amg_fresh_iterations_;
+    state.last_iterations = amg_last_iterations_;
+    state.unknown_of_id = unknown_of_id_;
+    return state;
+}
+
+template <int Dim> void IsphScheme<Dim>::restore_preconditioner_state(PreconditionerState state)
+{
+    if (!state.hierarchy)
+    {
+        amg_.reset();
+        amg_rebuild_next_ = true;
+        return;
+    }
+    // The hierarchy is always built with the default options (solve_ppe_reusing_amg).
+    amg_ = std::make_unique<linsolve::AmgHierarchy>(std::move(*state.hierarchy));
+    amg_age_ = state.age;
+    amg_fresh_iterations_ = state.fresh_iterations;
+    amg_last_iterations_ = state.last_iterations;
+    unknown_of_id_ = std::move(state.unknown_of_id);
+    // The rule as after the last solve, with this run's settings (ppe.amg_reuse_steps and
+    // amg_reuse_slack may change on a restart): unchanged settings keep the hierarchy.
+    amg_rebuild_next_ = amg_age_ >= parameters_.amg_reuse_steps ||
+                        amg_last_iterations_ > amg_fresh_iterations_ + parameters_.amg_reuse_slack;
 }
 
 template <int Dim> void IsphScheme<Dim>::dump_ppe()

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -190,9 +191,25 @@ public:
     /// The pressure solution vector of the last step (warm start of the next).
     const std::vector<Real>& ppe_solution() const { return x_; }
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
-    /// this step depends on nothing the scheme keeps between steps: a checkpoint written now
-    /// restarts to the same bits). Always true without AMG reuse.
+    /// this step depends on nothing the scheme keeps between steps). Always true without AMG
+    /// reuse.
     bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
+
+    /// The AMG hierarchy kept for the next step and what its reuse rule counts, for a
+    /// checkpoint: restored into a new scheme, the next steps give the same bits as here.
+    /// `hierarchy` is empty where the next solve builds afresh (nothing else is then needed).
+    struct PreconditionerState
+    {
+        std::optional<linsolve::AmgState> hierarchy;
+        int age = 0;                      ///< solves since the hierarchy was built
+        int fresh_iterations = 0;         ///< iterations of the solve that built it
+        int last_iterations = 0;          ///< iterations of the last solve
+        std::vector<Index> unknown_of_id; ///< each particle id's PPE unknown in the last solve
+    };
+    PreconditionerState preconditioner_state() const;
+    /// Takes over a state from preconditioner_state() (throws InputError for an inconsistent
+    /// hierarchy, see linsolve::AmgHierarchy).
+    void restore_preconditioner_state(PreconditionerState state);
 
 private:
     /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
@@ -271,6 +288,7 @@ private:
     bool amg_rebuild_next_ = true;
     int amg_age_ = 0;              ///< solves since the hierarchy was built
     int amg_fresh_iterations_ = 0; ///< iterations of the solve that built it
+    int amg_last_iterations_ = 0;  ///< iterations of the last solve
     /// PPE unknown of each particle id at the last solve (-1: none): maps the kept hierarchy's
     /// rows to the next step's unknowns.
     std::vector<Index> unknown_of_id_;

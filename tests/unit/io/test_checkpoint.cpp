@@ -97,3 +97,27 @@ TEST(Checkpoint, RefusesBrokenFiles)
     EXPECT_NE(message(good).find("no error"), std::string::npos);
     std::filesystem::remove(path);
 }
+
+// Version 2 (before the kept AMG hierarchy could be stored) is still read: its blobs are a
+// subset of version 3's. Version 1 and versions above the current one are refused.
+TEST(Checkpoint, ReadsThePreviousVersionAndRefusesOlderOrNewer)
+{
+    const auto path = temp_path("versions.bin");
+    for (const std::uint32_t version : {2u, 3u})
+    {
+        auto c = sample();
+        c.header.version = version;
+        c.write(path);
+        const auto back = Checkpoint::read(path);
+        EXPECT_EQ(back.header.version, version);
+        EXPECT_EQ(back.get_value<std::int64_t>("counter"), 42);
+    }
+    for (const std::uint32_t version : {1u, isph::io::checkpoint_format_version + 1})
+    {
+        auto c = sample();
+        c.header.version = version;
+        c.write(path);
+        EXPECT_THROW(Checkpoint::read(path), isph::InputError) << "version " << version;
+    }
+    std::filesystem::remove(path);
+}

@@ -199,3 +199,54 @@ TEST(AmgReuse, SingleLevelAndBadMappingsAreRefused)
     std::vector<Real> b(4, 1.0), x(4, 0.0);
     EXPECT_THROW(isph::linsolve::solve(d, b, x, SolverControl{}, amg), isph::InputError);
 }
+
+// A kept hierarchy written to a checkpoint and read back (AmgHierarchy::state and the
+// constructor from it) must continue with the same bits: refreshed to the next step's matrix,
+// the restored and the original hierarchy give bit-identical V-cycles and BiCGSTAB solves.
+TEST(AmgReuse, RestoredStateGivesTheSameBitsAfterTheNextRefresh)
+{
+    const SolverControl control{"bicgstab", "amg", tolerance, 200};
+    const System first = poisson(0.2, 0.0, identity_numbering());
+    AmgHierarchy original(first.a);
+    ASSERT_GE(original.levels(), 3) << "more than one coarse level, so that all are restored";
+    AmgHierarchy restored(original.state());
+    EXPECT_EQ(restored.levels(), original.levels());
+    // No finest matrix until the refresh.
+    std::vector<Real> r(first.b.size(), 1.0), z(first.b.size());
+    EXPECT_THROW(restored.apply(r, z), isph::InputError);
+
+    const auto number = scrambled_numbering();
+    const System next = poisson(0.2, 0.3, number);
+    std::vector<Index> old_row(number.size());
+    for (std::size_t node = 0; node < number.size(); ++node)
+        old_row[static_cast<std::size_t>(number[node])] = static_cast<Index>(node);
+    ASSERT_TRUE(original.refresh_finest(next.a, old_row));
+    ASSERT_TRUE(restored.refresh_finest(next.a, old_row));
+    std::vector<Real> z_original(next.b.size()), z_restored(next.b.size());
+    original.apply(next.b, z_original);
+    restored.apply(next.b, z_restored);
+    EXPECT_EQ(z_original, z_restored);
+    std::vector<Real> x_original(next.b.size(), 0.0), x_restored(next.b.size(), 0.0);
+    const SolverReport a = isph::linsolve::solve(next.a, next.b, x_original, control, original);
+    const SolverReport b = isph::linsolve::solve(next.a, next.b, x_restored, control, restored);
+    ASSERT_TRUE(a.converged) << a.reason;
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(x_original, x_restored);
+}
+
+TEST(AmgReuse, InconsistentStateIsRefused)
+{
+    const System first = poisson(0.0, 0.0, identity_numbering());
+    const AmgHierarchy amg(first.a);
+    EXPECT_THROW(AmgHierarchy(isph::linsolve::AmgState{}), isph::InputError);
+    auto s = amg.state();
+    s.prolongators.pop_back(); // one operator without its prolongator
+    EXPECT_THROW(AmgHierarchy(std::move(s)), isph::InputError);
+    s = amg.state();
+    s.coarse_operators[0].cols[0] = static_cast<isph::linsolve::ColumnIndex>(
+        s.coarse_operators[0].columns); // a column beyond the level's rows
+    EXPECT_THROW(AmgHierarchy(std::move(s)), isph::InputError);
+    s = amg.state();
+    s.prolongators[0].columns += 1; // does not map onto level 1
+    EXPECT_THROW(AmgHierarchy(std::move(s)), isph::InputError);
+}
