@@ -512,6 +512,17 @@ def derive(runs):
 # docs/benchmarks.md
 
 
+def stream_best(res):
+    """Best triad GB/s per thread count over the probes before and after the cases (a result
+    file older than session 16 has only the first)."""
+    best = {}
+    for key in ("stream", "stream_end"):
+        for r in (res.get(key) or {}).get("runs", []):
+            if "best_gb_s" in r:
+                best[r["threads"]] = max(best.get(r["threads"], 0.0), r["best_gb_s"])
+    return best
+
+
 def f(x, fmt="{:.3g}", none="–"):
     return none if x is None else fmt.format(x)
 
@@ -578,16 +589,24 @@ def render(res, results_rel):
                  "24 bytes per element counted (STREAM convention, no write-allocate traffic). "
                  f"Built with `{st['compile_command']}`.")
         L.append("")
-        L.append("| threads | best GB/s | median pass s | best pass s | load avg |")
-        L.append("|---:|---:|---:|---:|---:|")
-        for r in st["runs"]:
-            if "error" in r:
-                L.append(f"| {r['threads']} | failed | | | |")
-            else:
-                L.append(f"| {r['threads']} | {r['best_gb_s']:.2f} | {r['median_s']:.4f} | "
-                         f"{r['best_s']:.4f} | {r['loadavg']:.2f} |")
+        if res.get("stream_end"):
+            L.append("The probe runs before the cases and again after them; the ratios below take "
+                     "the better of the two for each thread count.")
+        else:
+            L.append("The probe ran once, before the cases (this result file predates the second "
+                     "probe, after them).")
         L.append("")
-        best = {r["threads"]: r["best_gb_s"] for r in st["runs"] if "best_gb_s" in r}
+        L.append("| probe | threads | best GB/s | median pass s | best pass s | load avg |")
+        L.append("|---|---:|---:|---:|---:|---:|")
+        for key, when in (("stream", "before"), ("stream_end", "after")):
+            for r in (res.get(key) or {}).get("runs", []):
+                if "error" in r:
+                    L.append(f"| {when} | {r['threads']} | failed | | | |")
+                else:
+                    L.append(f"| {when} | {r['threads']} | {r['best_gb_s']:.2f} | {r['median_s']:.4f} | "
+                             f"{r['best_s']:.4f} | {r['loadavg']:.2f} |")
+        L.append("")
+        best = stream_best(res)
         bw = [r for r in runs if r.get("ppe_matrix_bandwidth_GB_s")]
         if bw:
             L.append("")
@@ -795,7 +814,7 @@ def render(res, results_rel):
                  f"estimate / peak = {fin['predicted_over_peak']:.2f} |")
     L.append("| 2 threads >= 1.7x faster than 1 (on the 2D flume case) | " +
              (", ".join(f"{s['case']} {s['spacing_m']:g} m: {s['speedup_2_over_1']:.2f}" for s in d["speedup"]) or "–") + " |")
-    st_best = {r["threads"]: r["best_gb_s"] for r in (res.get("stream") or {}).get("runs", []) if "best_gb_s" in r}
+    st_best = stream_best(res)
     bwr = [r for r in runs if r.get("ppe_matrix_bandwidth_GB_s") and r["threads"] in st_best]
     if bwr:
         big = max(bwr, key=lambda r: (r["threads"], r.get("ppe_matrix_bytes") or 0, r["particles_total"]))
@@ -969,6 +988,9 @@ def main():
                 else:
                     log(f"  FAILED, exit status {r['exit_status']}: {r.get('stderr_tail', '')[-300:]}")
     res["runs"] = runs
+    # The probe again after the cases: on this shared host one probe ranged from 30 to 64 GB/s
+    # on 2 threads between invocations (session 16), so each ratio takes the better of the two.
+    res["stream_end"] = stream_probe(root, cfg["stream_threads"], cfg.get("stream_n"))
     res["derived"] = derive(runs)
     res["loadavg_end"] = os.getloadavg()
     res["harness_seconds"] = time.monotonic() - t_start
