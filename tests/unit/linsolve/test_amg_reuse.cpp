@@ -96,6 +96,16 @@ std::vector<Index> scrambled_numbering()
     return number;
 }
 
+/// old_row[new unknown] = old unknown of the same node, the old numbering being the identity
+/// (the node index): the mapping refresh_finest takes after a renumbering to `number`.
+std::vector<Index> old_rows_from_identity(const std::vector<Index>& number)
+{
+    std::vector<Index> old_row(number.size());
+    for (std::size_t node = 0; node < number.size(); ++node)
+        old_row[static_cast<std::size_t>(number[node])] = static_cast<Index>(node);
+    return old_row;
+}
+
 Real relative_residual(const CsrMatrix& a, const std::vector<Real>& b, const std::vector<Real>& x)
 {
     std::vector<Real> ax(b.size());
@@ -121,10 +131,7 @@ TEST(AmgReuse, RefreshedHierarchySolvesAChangedRenumberedMatrix)
     // The next "step": coefficients moved (phase) and every unknown renumbered.
     const auto number = scrambled_numbering();
     const System next = poisson(0.2, 0.3, number);
-    // old_row[new unknown] = old unknown of the same node (the identity numbering's node index).
-    std::vector<Index> old_row(number.size());
-    for (std::size_t node = 0; node < number.size(); ++node)
-        old_row[static_cast<std::size_t>(number[node])] = static_cast<Index>(node);
+    const std::vector<Index> old_row = old_rows_from_identity(number);
     ASSERT_TRUE(amg.refresh_finest(next.a, old_row));
     EXPECT_EQ(amg.level_operator(0).as_double(), &next.a);
 
@@ -217,9 +224,7 @@ TEST(AmgReuse, RestoredStateGivesTheSameBitsAfterTheNextRefresh)
 
     const auto number = scrambled_numbering();
     const System next = poisson(0.2, 0.3, number);
-    std::vector<Index> old_row(number.size());
-    for (std::size_t node = 0; node < number.size(); ++node)
-        old_row[static_cast<std::size_t>(number[node])] = static_cast<Index>(node);
+    const std::vector<Index> old_row = old_rows_from_identity(number);
     ASSERT_TRUE(original.refresh_finest(next.a, old_row));
     ASSERT_TRUE(restored.refresh_finest(next.a, old_row));
     std::vector<Real> z_original(next.b.size()), z_restored(next.b.size());
