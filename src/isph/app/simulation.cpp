@@ -433,15 +433,15 @@ private:
         // The AMG hierarchy kept for the next step (format version 3): with it a checkpoint
         // can be written after any step and still restart to the same bits.
         const auto pre = with_preconditioner
-                             ? scheme_.preconditioner_state()
-                             : typename scheme::IsphScheme<Dim>::PreconditionerState{};
+                             ? scheme_.preconditioner_view()
+                             : typename scheme::IsphScheme<Dim>::PreconditionerView{};
         if (pre.hierarchy)
         {
             const auto& h = *pre.hierarchy;
             c.put("amg_counters",
                   std::vector<std::int64_t>{pre.age, pre.fresh_iterations, pre.last_iterations,
-                                            static_cast<std::int64_t>(h.coarse_operators.size())});
-            c.put("amg_unknown_of_id", pre.unknown_of_id);
+                                            static_cast<std::int64_t>(h.levels() - 1)});
+            c.put("amg_unknown_of_id", *pre.unknown_of_id);
             auto put_matrix = [&](const std::string& name, const linsolve::CsrMatrix& m)
             {
                 c.put(name + "_shape", std::vector<std::int64_t>{m.rows, m.columns});
@@ -449,10 +449,10 @@ private:
                 c.put(name + "_cols", m.cols);
                 c.put(name + "_values", m.values);
             };
-            for (std::size_t k = 0; k < h.coarse_operators.size(); ++k)
+            for (int k = 0; k + 1 < h.levels(); ++k)
             {
-                put_matrix(fmt::format("amg_operator_{}", k + 1), h.coarse_operators[k]);
-                put_matrix(fmt::format("amg_prolongator_{}", k), h.prolongators[k]);
+                put_matrix(fmt::format("amg_operator_{}", k + 1), h.coarse_operator(k + 1));
+                put_matrix(fmt::format("amg_prolongator_{}", k), h.prolongator(k));
             }
         }
         io::make_directories(out_ + "/checkpoints");

@@ -739,12 +739,28 @@ AmgHierarchy::AmgHierarchy(AmgState state, const AmgOptions& options) : options_
 AmgState AmgHierarchy::state() const
 {
     AmgState s;
-    for (std::size_t k = 0; k + 1 < levels_.size(); ++k)
+    for (int k = 0; k + 1 < levels(); ++k)
     {
-        s.prolongators.push_back(levels_[k].p);
-        s.coarse_operators.push_back(levels_[k + 1].a_owned);
+        s.prolongators.push_back(prolongator(k));
+        s.coarse_operators.push_back(coarse_operator(k + 1));
     }
     return s;
+}
+
+const CsrMatrix& AmgHierarchy::coarse_operator(int k) const
+{
+    if (k < 1 || k >= levels())
+        throw InputError("amg: no coarse level " + std::to_string(k) + " (levels 1 to " +
+                         std::to_string(levels() - 1) + ")");
+    return levels_[us(k)].a_owned;
+}
+
+const CsrMatrix& AmgHierarchy::prolongator(int k) const
+{
+    if (k < 0 || k + 1 >= levels())
+        throw InputError("amg: no prolongator of level " + std::to_string(k) + " (levels 0 to " +
+                         std::to_string(levels() - 2) + ")");
+    return levels_[us(k)].p;
 }
 
 bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old_row)

@@ -103,6 +103,10 @@ public:
 
     /// Copies of what the constructor from AmgState needs.
     AmgState state() const;
+    /// The same without copies: the operator of coarse level k (1 .. levels() - 1) and the
+    /// prolongator of level k (0 .. levels() - 2), as state() would copy them.
+    const CsrMatrix& coarse_operator(int k) const;
+    const CsrMatrix& prolongator(int k) const;
 
     int levels() const { return static_cast<int>(levels_.size()); }
     /// One V-cycle is a symmetric operator for a symmetric A (as CG requires): as many forward

@@ -774,7 +774,7 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
     // re-pointed to the new matrix and its prolongator's rows carried to the new unknowns by
     // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the
     // run's state, so results are thread-count independent; a checkpoint holds the kept
-    // hierarchy (preconditioner_state), so a restart is exact.
+    // hierarchy (preconditioner_view), so a restart is exact.
     const Index n = ps.size(), m = ppe_matrix().rows();
     const auto start = std::chrono::steady_clock::now();
     bool fresh = !amg_ || amg_rebuild_next_;
@@ -835,20 +835,6 @@ linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::Particl
         if (ps.id[us(i)] >= 0)
             unknown_of_id_[static_cast<std::size_t>(ps.id[us(i)])] = unknown_[us(i)];
     return report;
-}
-
-template <int Dim>
-typename IsphScheme<Dim>::PreconditionerState IsphScheme<Dim>::preconditioner_state() const
-{
-    PreconditionerState state;
-    if (preconditioner_fresh_next_step())
-        return state;
-    state.hierarchy = amg_->state();
-    state.age = amg_age_;
-    state.fresh_iterations = amg_fresh_iterations_;
-    state.last_iterations = amg_last_iterations_;
-    state.unknown_of_id = unknown_of_id_;
-    return state;
 }
 
 template <int Dim> void IsphScheme<Dim>::restore_preconditioner_state(PreconditionerState state)

@@ -195,19 +195,33 @@ public:
     /// reuse.
     bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
 
-    /// The AMG hierarchy kept for the next step and what its reuse rule counts, for a
-    /// checkpoint: restored into a new scheme, the next steps give the same bits as here.
-    /// `hierarchy` is empty where the next solve builds afresh (nothing else is then needed).
+    /// The AMG hierarchy kept for the next step and what its reuse rule counts, by reference,
+    /// for a checkpoint (no copy of the hierarchy at the memory peak): restored into a new
+    /// scheme (restore_preconditioner_state), the next steps give the same bits as here. Null
+    /// where the next solve builds afresh (nothing else is then needed).
+    struct PreconditionerView
+    {
+        const linsolve::AmgHierarchy* hierarchy = nullptr;
+        int age = 0;              ///< solves since the hierarchy was built
+        int fresh_iterations = 0; ///< iterations of the solve that built it
+        int last_iterations = 0;  ///< iterations of the last solve
+        const std::vector<Index>* unknown_of_id = nullptr; ///< each id's PPE unknown
+    };
+    PreconditionerView preconditioner_view() const
+    {
+        if (preconditioner_fresh_next_step())
+            return {};
+        return {amg_.get(), amg_age_, amg_fresh_iterations_, amg_last_iterations_, &unknown_of_id_};
+    }
+    /// What a checkpoint gives back: the view's contents, the hierarchy as linsolve::AmgState
+    /// (empty: the next solve builds afresh).
     struct PreconditionerState
     {
         std::optional<linsolve::AmgState> hierarchy;
-        int age = 0;                      ///< solves since the hierarchy was built
-        int fresh_iterations = 0;         ///< iterations of the solve that built it
-        int last_iterations = 0;          ///< iterations of the last solve
-        std::vector<Index> unknown_of_id; ///< each particle id's PPE unknown in the last solve
+        int age = 0, fresh_iterations = 0, last_iterations = 0;
+        std::vector<Index> unknown_of_id;
     };
-    PreconditionerState preconditioner_state() const;
-    /// Takes over a state from preconditioner_state() (throws InputError for an inconsistent
+    /// Takes over a state read from a checkpoint (throws InputError for an inconsistent
     /// hierarchy, see linsolve::AmgHierarchy).
     void restore_preconditioner_state(PreconditionerState state);
 

@@ -216,6 +216,13 @@ TEST(AmgReuse, RestoredStateGivesTheSameBitsAfterTheNextRefresh)
     const System first = poisson(0.2, 0.0, identity_numbering());
     AmgHierarchy original(first.a);
     ASSERT_GE(original.levels(), 3) << "more than one coarse level, so that all are restored";
+    // The accessors the checkpoint writes from are what state() copies.
+    const auto state = original.state();
+    ASSERT_EQ(static_cast<int>(state.coarse_operators.size()), original.levels() - 1);
+    EXPECT_EQ(state.coarse_operators[0].values, original.coarse_operator(1).values);
+    EXPECT_EQ(state.prolongators[0].cols, original.prolongator(0).cols);
+    EXPECT_THROW(original.coarse_operator(0), isph::InputError); // the finest is the caller's
+    EXPECT_THROW(original.prolongator(original.levels() - 1), isph::InputError);
     AmgHierarchy restored(original.state());
     EXPECT_EQ(restored.levels(), original.levels());
     // No finest matrix until the refresh.
