@@ -17,6 +17,8 @@ namespace isph
 ///   session 16);
 /// - they sleep at once (OMP_WAIT_POLICY=passive, or GOMP_SPINCOUNT below 1 000): 16 384. Each
 ///   fork then wakes a sleeping thread (5-50 us), and 2 048 made the same flume run 50 % slower.
+/// Beside a busy process the lower threshold doubled the flume's loss (6.4 against 3.2 s, one
+/// thread 1.0 s): docs/running.md tells users to give a run only free cores.
 Index parallel_min_work();
 
 /// The threshold for the given environment values (null: not set); parallel_min_work() is this
