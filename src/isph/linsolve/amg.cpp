@@ -642,17 +642,8 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
     while (true)
     {
         Level& l = levels_.back();
-        const bool first = l.a->visit([](const auto& m) { return diagonal_first(m); });
-        l.inv_diag = l.a->visit([&](const auto& m) { return inverse_diagonal(m, first); });
-        l.diagonal_first = options_.diagonal_first_path && first;
-        install(l, l.a->visit([](const auto& m) { return colour_blocks(m); }));
+        set_up_smoother(l, levels_.size() > 1);
         const Index n = l.a->rows();
-        l.res.resize(us(n));
-        if (levels_.size() > 1)
-        {
-            l.x.resize(us(n));
-            l.b.resize(us(n));
-        }
         times_.coarse += seconds_since(clock);
         if (n <= options_.max_coarse || static_cast<int>(levels_.size()) >= options_.max_levels)
             break;
@@ -680,6 +671,21 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
     if (levels_.back().a->rows() <= dense_limit)
         factor_coarse(*levels_.back().a);
     times_.coarse += seconds_since(clock);
+}
+
+void AmgHierarchy::set_up_smoother(Level& l, bool coarse) const
+{
+    const bool first = l.a->visit([](const auto& m) { return diagonal_first(m); });
+    l.inv_diag = l.a->visit([&](const auto& m) { return inverse_diagonal(m, first); });
+    l.diagonal_first = options_.diagonal_first_path && first;
+    install(l, l.a->visit([](const auto& m) { return colour_blocks(m); }));
+    const auto n = us(l.a->rows());
+    l.res.resize(n);
+    if (coarse) // the finest level's right-hand side and iterate are the caller's
+    {
+        l.x.resize(n);
+        l.b.resize(n);
+    }
 }
 
 AmgHierarchy::AmgHierarchy(AmgState state, const AmgOptions& options) : options_(options)
@@ -722,15 +728,7 @@ AmgHierarchy::AmgHierarchy(AmgState state, const AmgOptions& options) : options_
         Level& l = levels_.back();
         l.a_owned = std::move(state.coarse_operators[k]);
         l.a = l.a_owned;
-        // As the building constructor does for a coarse level.
-        const bool first = diagonal_first(l.a_owned);
-        l.inv_diag = inverse_diagonal(l.a_owned, first);
-        l.diagonal_first = options_.diagonal_first_path && first;
-        install(l, colour_blocks(l.a_owned));
-        const auto n = us(l.a_owned.rows);
-        l.res.resize(n);
-        l.x.resize(n);
-        l.b.resize(n);
+        set_up_smoother(l, true);
     }
     if (levels_.back().a->rows() <= dense_limit)
         factor_coarse(*levels_.back().a);
@@ -828,7 +826,7 @@ std::vector<Index> AmgHierarchy::level_rows() const
 {
     std::vector<Index> rows;
     for (const auto& l : levels_)
-        rows.push_back(l.a->rows());
+        rows.push_back(l.a ? l.a->rows() : l.p.rows); // a restored finest level: P's rows
     return rows;
 }
 
@@ -1153,10 +1151,17 @@ void AmgHierarchy::cycle(std::size_t k, ConstVector b, Vector x) const
         smooth(l, b, x, true, SweepStart::as_is);
 }
 
+const AmgHierarchy::Level& AmgHierarchy::level_with_matrix(int k) const
+{
+    const Level& l = levels_.at(us(k));
+    if (!l.a)
+        throw InputError("amg: a restored hierarchy has no finest matrix until refresh_finest()");
+    return l;
+}
+
 void AmgHierarchy::apply(ConstVector r, Vector z) const
 {
-    if (!levels_.front().a)
-        throw InputError("amg: a restored hierarchy has no finest matrix until refresh_finest()");
+    level_with_matrix(0);
     cycle(0, r, z);
 }
 

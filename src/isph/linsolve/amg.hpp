@@ -113,7 +113,7 @@ public:
     /// sweeps before the coarse correction as backward sweeps after it.
     bool symmetric() const { return options_.pre_sweeps == options_.post_sweeps; }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
-    CsrMatrixRef level_operator(int k) const { return *levels_.at(static_cast<std::size_t>(k)).a; }
+    CsrMatrixRef level_operator(int k) const { return *level_with_matrix(k).a; }
     /// Rows per block of the smoother (block q holds rows q * smoother_block_rows onwards).
     static constexpr Index smoother_block_rows = 512;
     /// The smoother's order on level k: the blocks colour by colour, and where each colour starts
@@ -136,7 +136,7 @@ public:
     /// share (sweep_pays_in_parallel). For tests and diagnostics; the bits are the same either way.
     bool sweeps_in_parallel(int k) const
     {
-        const Level& l = levels_.at(static_cast<std::size_t>(k));
+        const Level& l = level_with_matrix(k);
         return l.a->nonzeros() >= parallel_min_work() && sweep_pays_in_parallel(l);
     }
     /// Rows of each level, finest first.
@@ -180,6 +180,11 @@ private:
                      bool backward, SweepStart start) const;
     /// Whether the team sweeps level l faster than one thread (its colours' block counts).
     static bool sweep_pays_in_parallel(const Level& l);
+    /// Level k's diagonals, smoother schedule and scratch vectors (x, b only for a coarse level).
+    void set_up_smoother(Level& l, bool coarse) const;
+    /// Level k, which must have its matrix (a restored finest level has none until
+    /// refresh_finest; InputError otherwise).
+    const Level& level_with_matrix(int k) const;
     void cycle(std::size_t k, std::span<const Real> b, std::span<Real> x) const;
     void factor_coarse(CsrMatrixRef a);
     void solve_coarse(std::span<const Real> b, std::span<Real> x) const;

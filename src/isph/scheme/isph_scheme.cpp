@@ -846,7 +846,15 @@ template <int Dim> void IsphScheme<Dim>::restore_preconditioner_state(Preconditi
         return;
     }
     // The hierarchy is always built with the default options (solve_ppe_reusing_amg).
-    amg_ = std::make_unique<linsolve::AmgHierarchy>(std::move(*state.hierarchy));
+    auto amg = std::make_unique<linsolve::AmgHierarchy>(std::move(*state.hierarchy));
+    // Every mapped unknown must be a row of the finest prolongator (else the next refresh
+    // would fail mid-run rather than here, at the restart).
+    const Index rows = amg->prolongator(0).rows;
+    for (const Index u : state.unknown_of_id)
+        if (u < -1 || u >= rows)
+            throw InputError("the kept AMG hierarchy maps a particle to unknown " +
+                             std::to_string(u) + ", outside its " + std::to_string(rows) + " rows");
+    amg_ = std::move(amg);
     amg_age_ = state.age;
     amg_fresh_iterations_ = state.fresh_iterations;
     amg_last_iterations_ = state.last_iterations;

@@ -228,6 +228,9 @@ TEST(AmgReuse, RestoredStateGivesTheSameBitsAfterTheNextRefresh)
     // No finest matrix until the refresh.
     std::vector<Real> r(first.b.size(), 1.0), z(first.b.size());
     EXPECT_THROW(restored.apply(r, z), isph::InputError);
+    EXPECT_THROW(restored.level_operator(0), isph::InputError);
+    EXPECT_THROW(restored.sweeps_in_parallel(0), isph::InputError);
+    EXPECT_EQ(restored.level_rows(), original.level_rows());
 
     const auto number = scrambled_numbering();
     const System next = poisson(0.2, 0.3, number);
