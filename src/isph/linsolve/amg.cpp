@@ -9,6 +9,7 @@
 #include "isph/core/error.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -34,10 +35,6 @@ namespace
 using ConstVector = std::span<const Real>;
 using Vector = std::span<Real>;
 
-/// Rows per block of the multicolour Gauss-Seidel smoother (AmgHierarchy::smoother_block_rows):
-/// blocks of one colour are uncoupled and swept at once, each in place and in row order. Fixed,
-/// so that the result does not depend on the thread count.
-constexpr Index smoother_block = AmgHierarchy::smoother_block_rows;
 /// Largest coarsest level factored densely; a level that cannot be coarsened further and is
 /// larger than this is "solved" by smoothing sweeps instead.
 constexpr Index dense_limit = 1500;
@@ -537,9 +534,11 @@ struct SweepSchedule
 /// A alone, so it is the same for any thread count. One pass over the entries (their block
 /// couplings, per block in parallel); the colouring itself is over the blocks, a few hundred per
 /// 10^5 rows.
-template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
+template <class Matrix> SweepSchedule colour_blocks(const Matrix& a, Index block_rows)
 {
-    const Index n = a.rows, blocks = (n + smoother_block - 1) / smoother_block;
+    const Index n = a.rows, blocks = (n + block_rows - 1) / block_rows;
+    // block_rows is a power of two (AmgHierarchy::smoother_block_rows).
+    const int block_shift = std::countr_zero(static_cast<std::uint64_t>(block_rows));
     // reads[q]: the other blocks whose rows block q's rows read, each once; remote[q]: the
     // first row of each 8-row group (a cache line of x, if x is line-aligned) outside block q
     // that its rows read, each once, in order of first appearance.
@@ -552,13 +551,15 @@ template <class Matrix> SweepSchedule colour_blocks(const Matrix& a)
 #pragma omp for schedule(dynamic, 4)
         for (Index q = 0; q < blocks; ++q)
         {
-            const Index end = std::min(n, (q + 1) * smoother_block);
-            for (Index p = a.offsets[us(q * smoother_block)]; p < a.offsets[us(end)]; ++p)
+            const Index first = q * block_rows, end = std::min(n, first + block_rows);
+            for (Index p = a.offsets[us(first)]; p < a.offsets[us(end)]; ++p)
             {
                 const Index j = static_cast<Index>(a.cols[us(p)]);
-                const Index other = j / smoother_block;
-                if (other == q)
+                if (j >= first && j < end)
                     continue;
+                // A shift, not a division: a 64-bit division by the run-time block size per
+                // entry made the refresh of the 2D flume's hierarchy 40 % slower.
+                const Index other = j >> block_shift;
                 if (seen[us(other)] != q)
                 {
                     seen[us(other)] = q;
@@ -678,7 +679,8 @@ void AmgHierarchy::set_up_smoother(Level& l, bool coarse) const
     const bool first = l.a->visit([](const auto& m) { return diagonal_first(m); });
     l.inv_diag = l.a->visit([&](const auto& m) { return inverse_diagonal(m, first); });
     l.diagonal_first = options_.diagonal_first_path && first;
-    install(l, l.a->visit([](const auto& m) { return colour_blocks(m); }));
+    l.block_rows = smoother_block_rows(l.a->rows());
+    install(l, l.a->visit([&](const auto& m) { return colour_blocks(m, l.block_rows); }));
     const auto n = us(l.a->rows());
     l.res.resize(n);
     if (coarse) // the finest level's right-hand side and iterate are the caller's
@@ -815,7 +817,8 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     const bool first = a_ref.visit([](const auto& m) { return diagonal_first(m); });
     l.inv_diag = a_ref.visit([&](const auto& m) { return inverse_diagonal(m, first); });
     l.diagonal_first = options_.diagonal_first_path && first;
-    install(l, a_ref.visit([](const auto& m) { return colour_blocks(m); }));
+    l.block_rows = smoother_block_rows(a.rows);
+    install(l, a_ref.visit([&](const auto& m) { return colour_blocks(m, l.block_rows); }));
     l.res.assign(us(a.rows), 0.0);
     fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
@@ -905,6 +908,19 @@ void AmgHierarchy::solve_coarse(ConstVector b, Vector x) const
     }
 }
 
+Index AmgHierarchy::smoother_block_rows(Index rows)
+{
+    // Blocks of one colour are uncoupled and swept at once, each in place and in row order.
+    // 512 rows on large levels; on the 2D flume's finest level at dp 0.01 m (6 567 rows) that
+    // made 13 blocks in 5 colours, too few to share (sweep_pays_in_parallel), and its sweeps
+    // ran on one thread. In 128-row blocks (52, 6 colours) two threads share them: a V-cycle
+    // 124-134 -> 81-84 us there, medians (docs/benchmarks.md, session 17).
+    Index block = 512;
+    while (block > 128 && rows < 32 * block)
+        block /= 2;
+    return block;
+}
+
 bool AmgHierarchy::sweep_pays_in_parallel(const Level& l)
 {
 #ifdef _OPENMP
@@ -976,8 +992,8 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                 const Real* const inv_diag = l.inv_diag.data();
                 const Real* const bs = b.data();
                 Real* const xs = x.data();
-                const Index begin = k * smoother_block;
-                const Index size = std::min(smoother_block, n - begin);
+                const Index begin = k * l.block_rows;
+                const Index size = std::min(l.block_rows, n - begin);
                 // With other threads, the x values this block reads outside itself were mostly
                 // written by the previous colours, some by another thread: each such cache line
                 // is a transfer between cores, 100-530 ns on this machine, which the sweep's

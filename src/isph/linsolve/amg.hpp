@@ -114,8 +114,17 @@ public:
     bool symmetric() const { return options_.pre_sweeps == options_.post_sweeps; }
     /// Operator of level k (0 = A itself), for diagnostics and tests.
     CsrMatrixRef level_operator(int k) const { return *level_with_matrix(k).a; }
-    /// Rows per block of the smoother (block q holds rows q * smoother_block_rows onwards).
-    static constexpr Index smoother_block_rows = 512;
+    /// Rows per block of the smoother on a level of `rows` rows (block q holds rows
+    /// q * smoother_block_rows(rows) onwards): 512, halved down to 128 while the level would
+    /// have fewer than 32 blocks, so that a small level still has blocks enough in each colour
+    /// for the threads to share (amg.cpp, colour_blocks). Depends on the rows alone, so the
+    /// sweep's order and result are the same for any thread count.
+    static Index smoother_block_rows(Index rows);
+    /// Rows per block of level k's smoother.
+    Index smoother_block_rows_of_level(int k) const
+    {
+        return levels_.at(static_cast<std::size_t>(k)).block_rows;
+    }
     /// The smoother's order on level k: the blocks colour by colour, and where each colour starts
     /// in that list (colour c is entries [start[c], start[c + 1])). For tests and diagnostics.
     std::pair<std::vector<Index>, std::vector<Index>> smoother_colours(int k) const
@@ -157,6 +166,7 @@ private:
         /// The smoother's blocks of rows, colour by colour (blocks of a colour ascending), and
         /// where each colour starts in that list: no two blocks of a colour are coupled.
         std::vector<Index> block_order, colour_start;
+        Index block_rows = 0; ///< rows per block (smoother_block_rows of its rows)
         /// For each block (remote_offsets, blocks + 1 entries), the rows outside it whose x its
         /// rows read, one per 8-row group: prefetched at the block's start when threads share
         /// the sweep.

@@ -479,7 +479,8 @@ TEST(Amg, SmootherIsGaussSeidelInColourOrderOnAnyThreadCount)
         const isph::linsolve::AmgHierarchy h(a, one_level);
         ASSERT_EQ(h.levels(), 1);
         const auto [order, start] = h.smoother_colours(0);
-        const Index block = isph::linsolve::AmgHierarchy::smoother_block_rows;
+        const Index block = h.smoother_block_rows_of_level(0);
+        ASSERT_EQ(block, isph::linsolve::AmgHierarchy::smoother_block_rows(a.rows));
         const Index blocks = (a.rows + block - 1) / block;
         ASSERT_EQ(static_cast<Index>(order.size()), blocks);
         EXPECT_GE(start.size(), 4u) << "at least three colours";
@@ -590,24 +591,27 @@ TEST(Amg, SweepsOnOneThreadWhereTheColoursCannotBeShared)
     omp_set_num_threads(2);
     struct Case
     {
-        Index blocks;
+        Index rows, blocks;
         bool shared;
     };
+    // Levels of fewer than 4 096 rows are cut in 128-row blocks, larger ones in up to 512.
     // 2 blocks: one per colour, the second thread idle (a coarse level of the 2D dam break);
     // 6 blocks: paths 2 + 2 of 6, 1.5x at best (the 2D flume's level 1: 24.4 against 23.6 us,
     // no gain measured); 8 blocks: 2 + 2 of 8; 40 blocks: 10 + 10 of 40.
-    for (const Case c : {Case{2, false}, Case{6, false}, Case{8, true}, Case{40, true}})
+    for (const Case c :
+         {Case{256, 2, false}, Case{768, 6, false}, Case{1024, 8, true}, Case{40 * 512, 40, true}})
     {
-        const CsrMatrix a = banded(c.blocks * isph::linsolve::AmgHierarchy::smoother_block_rows);
+        const CsrMatrix a = banded(c.rows);
         ASSERT_GE(a.nonzeros(), isph::parallel_min_work());
         const isph::linsolve::AmgHierarchy h(a, one_level);
         const auto [order, start] = h.smoother_colours(0);
+        ASSERT_EQ(static_cast<Index>(order.size()), c.blocks) << c.rows << " rows";
         ASSERT_EQ(start.size(), 3u) << c.blocks << " blocks: two colours";
         EXPECT_EQ(h.sweeps_in_parallel(0), c.shared) << c.blocks << " blocks";
     }
     // One thread never shares.
     omp_set_num_threads(1);
-    const CsrMatrix a = banded(40 * isph::linsolve::AmgHierarchy::smoother_block_rows);
+    const CsrMatrix a = banded(40 * 512);
     EXPECT_FALSE(isph::linsolve::AmgHierarchy(a, one_level).sweeps_in_parallel(0));
     omp_set_num_threads(before);
 }
@@ -616,10 +620,10 @@ TEST(Amg, SweepPrefetchListsEveryGroupOfXABlockReadsOutsideItself)
 {
     // The prefetch list of each block against a brute-force one: the distinct 8-row groups of
     // the columns its rows hold outside the block. On the 5-point Laplacian of 100 x 100 nodes
-    // (20 blocks, each reading the grid rows above and below it) and with 1 and 2 threads
-    // building the lists.
+    // (40 blocks of 256 rows, each reading the grid rows above and below it) and with 1 and 2
+    // threads building the lists.
     const CsrMatrix a = interior_laplacian(101);
-    const Index block = isph::linsolve::AmgHierarchy::smoother_block_rows;
+    const Index block = isph::linsolve::AmgHierarchy::smoother_block_rows(a.rows);
     const Index blocks = (a.rows + block - 1) / block;
     isph::linsolve::AmgOptions one_level;
     one_level.max_levels = 1;
@@ -684,5 +688,35 @@ TEST(Amg, TrafficCountsTheSweepsApartFromTheProducts)
         EXPECT_GT(t.sweep_seconds, 0.0);
         EXPECT_GT(t.product_pass_seconds(), 0.0);
         EXPECT_DOUBLE_EQ(t.sweep_bytes + t.product_pass_bytes(), t.bytes);
+    }
+}
+
+TEST(Amg, SmallLevelsAreCutInSmallerSmootherBlocks)
+{
+    // 512-row blocks from 16 384 rows up; below, halved while a level would have fewer than 32
+    // blocks, down to 128 rows. The 2D flume's finest level at dp 0.01 m (6 567 rows) gets 128
+    // (52 blocks), the 2D dam break's at 0.01 m (20 616 rows) keeps 512.
+    using isph::linsolve::AmgHierarchy;
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(1'000'000), 512);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(20'616), 512);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(16'384), 512);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(16'383), 256);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(8'192), 256);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(6'567), 128);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(4'096), 128);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(100), 128);
+    EXPECT_EQ(AmgHierarchy::smoother_block_rows(1), 128);
+    // What the hierarchy uses on each level.
+    const CsrMatrix a = interior_laplacian(151); // 22 500 rows
+    const AmgHierarchy h(a);
+    ASSERT_GE(h.levels(), 2);
+    for (int k = 0; k + 1 < h.levels(); ++k)
+    {
+        const Index rows = h.level_operator(k).rows();
+        const Index block = h.smoother_block_rows_of_level(k);
+        EXPECT_EQ(block, AmgHierarchy::smoother_block_rows(rows)) << "level " << k;
+        EXPECT_EQ(static_cast<Index>(h.smoother_colours(k).first.size()),
+                  (rows + block - 1) / block)
+            << "level " << k;
     }
 }
