@@ -95,6 +95,19 @@ FULL = {
             "threads": [2],
             "set": ["time.cfl=0.45"],
         },
+        # The 2D flume at the seed case's own spacing over 200 steps: the scaling runs' 20 steps
+        # from rest hold the one-time work of the first step (the first hierarchy, the first
+        # sort from the lattice order, the first frames; at 2 threads the first step took 21 ms of
+        # the 110-130 ms, session 17); this run gives the thread ratio of the steps that follow, as
+        # a run of seconds has it.
+        {
+            "key": "flume_2d_0_0p2s",
+            "file": "examples/nakao2011/flume_2d.toml",
+            "headline": False,
+            "spacings": [0.01],
+            "end_time": 0.2,
+            "threads": [1, 2],
+        },
         # Issue 4 also asks for the 2D flume at 0.005 m over 2 s (the seed case's own cfl, 0.2).
         {
             "key": "flume_2d_0_2s",
