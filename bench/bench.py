@@ -332,6 +332,31 @@ def stream_probe(root, threads_list, n_override=None):
     return result
 
 
+def core_transfer_build(root):
+    """Compiles bench/core_transfer.cpp; returns the executable, or None (said in the log)."""
+    src = os.path.join(root, "bench", "core_transfer.cpp")
+    exe = os.path.join(TMP, "core_transfer")
+    p = subprocess.run(["g++", "-O2", "-fopenmp", "-o", exe, src], capture_output=True, text=True)
+    if p.returncode != 0:
+        log("could not compile bench/core_transfer.cpp:\n" + p.stderr)
+        return None
+    return exe
+
+
+def core_transfer_sample(exe, trips=100000, reps=5):
+    """One-way time of a cache line between the two threads (ns), as placed now: it moves the
+    2-thread figures whose threads share data every step (bench/core_transfer.cpp)."""
+    if not exe:
+        return None
+    p = subprocess.run([exe, str(trips), str(reps)], env=dict(run_env(), OMP_NUM_THREADS="2"),
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        return {"error": p.stderr[-300:]}
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    r["loadavg"] = os.getloadavg()[0]
+    return r
+
+
 def one_run(root, isph, case, spacing, threads, outdir):
     case_file = os.path.join(root, case["file"])
     cmd = [isph, "run", case_file, "--out", outdir, "--quiet",
@@ -484,6 +509,7 @@ def derive(runs):
                     "non_solve_speedup": ((a["wall_time_s"] - a["phase_s"]["ppe_solve"]) /
                                           (b["wall_time_s"] - b["phase_s"]["ppe_solve"])
                                           if b["phase_s"].get("ppe_solve") is not None else None),
+                    "core_transfer_ns_2_threads": b.get("core_transfer_ns_before"),
                     "same_steps_and_iterations": (a["steps"] == b["steps"] and
                                                   a["ppe_mean_iterations"] == b["ppe_mean_iterations"] and
                                                   a["ppe_max_iterations"] == b["ppe_max_iterations"]),
@@ -571,6 +597,10 @@ def render(res, results_rel):
     L.append(f"| kernel, compiler | {m.get('kernel')}, {m.get('compiler')} |")
     L.append(f"| 1-minute load average at start / end | {res['loadavg_start'][0]:.2f} / {res['loadavg_end'][0]:.2f} |")
     L.append(f"| total harness time | {res['harness_seconds']:.0f} s |")
+    ct = [res.get(k) for k in ("core_transfer", "core_transfer_end")]
+    if any(c and "best_one_way_ns" in c for c in ct):
+        L.append("| cache line between the two threads, one way (`bench/core_transfer.cpp`), start / end | " +
+                 " / ".join(f"{c['best_one_way_ns']:.0f} ns" if c and "best_one_way_ns" in c else "–" for c in ct) + " |")
     omp = res.get("omp_environment")
     if omp is not None:
         L.append("| OpenMP environment of the runs | " +
@@ -763,13 +793,20 @@ def render(res, results_rel):
                      "(`bench/run --pairs`); the speed-up is that of the fastest run of each, all "
                      "runs in brackets.")
             L.append("")
-        L.append("| case | dp (m) | wall s, 1 thread | wall s, 2 threads | speed-up | PPE solve speed-up | rest speed-up | same steps and PPE iterations |")
-        L.append("|---|---:|---:|---:|---:|---:|---:|---|")
+        if any(s.get("core_transfer_ns_2_threads") for s in d["speedup"]):
+            L.append("The last column is the one-way time of a cache line between the two threads "
+                     "just before the fastest 2-thread run (`bench/core_transfer.cpp`): where the "
+                     "host has put the two cores, which moves the figures whose threads share data "
+                     "every step.")
+            L.append("")
+        L.append("| case | dp (m) | wall s, 1 thread | wall s, 2 threads | speed-up | PPE solve speed-up | rest speed-up | same steps and PPE iterations | core-to-core ns |")
+        L.append("|---|---:|---:|---:|---:|---:|---:|---|---:|")
         for s in d["speedup"]:
             L.append(f"| {s['case']} | {s['spacing_m']:g} | {walls_cell(s['wall_1_thread_s'], s.get('wall_1_thread_all_s'))} | "
                      f"{walls_cell(s['wall_2_threads_s'], s.get('wall_2_threads_all_s'))} | "
                      f"**{s['speedup_2_over_1']:.2f}** | {f(s['ppe_solve_speedup'], '{:.2f}')} | "
-                     f"{f(s['non_solve_speedup'], '{:.2f}')} | {'yes' if s['same_steps_and_iterations'] else 'no'} |")
+                     f"{f(s['non_solve_speedup'], '{:.2f}')} | {'yes' if s['same_steps_and_iterations'] else 'no'} | "
+                     f"{f(s.get('core_transfer_ns_2_threads'), '{:.0f}')} |")
         L.append("")
         slow = [s for s in d["speedup"] if s["speedup_2_over_1"] < 1]
         two = [r for r in runs if r["threads"] == 2 and r.get("steps")]
@@ -980,6 +1017,10 @@ def main():
     log(f"machine: {res['machine']['nproc']} x {res['machine']['model_name']}, load {res['loadavg_start'][0]:.2f}")
 
     res["stream"] = stream_probe(root, cfg["stream_threads"], cfg.get("stream_n"))
+    transfer_exe = core_transfer_build(root)
+    res["core_transfer"] = core_transfer_sample(transfer_exe)
+    if res["core_transfer"] and "best_one_way_ns" in res["core_transfer"]:
+        log(f"core-to-core transfer: best {res['core_transfer']['best_one_way_ns']:.0f} ns one way")
 
     runs = []
     for case in cfg["cases"]:
@@ -991,8 +1032,12 @@ def main():
                 outdir = os.path.join(TMP, "runs", f"{case['key']}_dp{sp:g}_t{th}_r{rep}")
                 log(f"{case['key']} dp={sp:g} m end={case['end_time']} s threads={th}"
                     + (f" (pair {rep + 1} of {pairs})" if pairs > 1 else "") + " ...")
+                # Where the two threads' cores are just before a 2-thread run (the host moves them).
+                transfer = core_transfer_sample(transfer_exe, 20000, 3) if th == 2 else None
                 r = one_run(root, isph, case, sp, th, outdir)
                 r["repeat"] = rep
+                if transfer and "best_one_way_ns" in transfer:
+                    r["core_transfer_ns_before"] = transfer["best_one_way_ns"]
                 runs.append(r)
                 if r.get("steps"):
                     log(f"  {r['particles_fluid']} fluid + {r['particles_wall']} wall, {r['steps']} steps, "
@@ -1004,6 +1049,7 @@ def main():
     # The probe again after the cases: on this shared host one probe ranged from 30 to 64 GB/s
     # on 2 threads between invocations (session 16), so each ratio takes the better of the two.
     res["stream_end"] = stream_probe(root, cfg["stream_threads"], cfg.get("stream_n"))
+    res["core_transfer_end"] = core_transfer_sample(transfer_exe)
     res["derived"] = derive(runs)
     res["loadavg_end"] = os.getloadavg()
     res["harness_seconds"] = time.monotonic() - t_start
