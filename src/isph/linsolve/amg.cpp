@@ -814,12 +814,9 @@ bool AmgHierarchy::refresh_finest(CsrMatrixRef a_ref, std::span<const Index> old
     l.p = std::move(p);
     l.r = transpose(l.p);
     l.a = a_ref;
-    const bool first = a_ref.visit([](const auto& m) { return diagonal_first(m); });
-    l.inv_diag = a_ref.visit([&](const auto& m) { return inverse_diagonal(m, first); });
-    l.diagonal_first = options_.diagonal_first_path && first;
-    l.block_rows = smoother_block_rows(a.rows);
-    install(l, a_ref.visit([&](const auto& m) { return colour_blocks(m, l.block_rows); }));
-    l.res.assign(us(a.rows), 0.0);
+    // Diagonals, block size and colouring of the new matrix, as a build sets them up (the
+    // residual scratch is written before it is read, so its old values do not matter).
+    set_up_smoother(l, false);
     fine_nonzeros_ = a_ref.nonzeros();
     times_.prolongator += seconds_since(clock);
     return true;

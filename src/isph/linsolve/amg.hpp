@@ -190,7 +190,8 @@ private:
                      bool backward, SweepStart start) const;
     /// Whether the team sweeps level l faster than one thread (its colours' block counts).
     static bool sweep_pays_in_parallel(const Level& l);
-    /// Level k's diagonals, smoother schedule and scratch vectors (x, b only for a coarse level).
+    /// Level l's diagonals, smoother block size and schedule, and scratch vectors (x, b only for a
+    /// coarse level): for a build, a restore and refresh_finest alike.
     void set_up_smoother(Level& l, bool coarse) const;
     /// Level k, which must have its matrix (a restored finest level has none until
     /// refresh_finest; InputError otherwise).
