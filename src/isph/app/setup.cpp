@@ -362,6 +362,13 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     s.fluid_z_min = zmin - 0.5 * dp;
     s.fluid_z_max = zmax + 0.5 * dp;
     s.front_origin_x = config.front_origin_x ? *config.front_origin_x : xmax + 0.5 * dp;
+    s.datum_z = s.fluid_z_min;
+    for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+    {
+        Vec<Dim> shape_lo, shape_hi;
+        s.wall_shapes[w]->bounds(shape_lo, shape_hi);
+        s.datum_z = w == 0 ? shape_lo[Dim - 1] : std::min(s.datum_z, shape_lo[Dim - 1]);
+    }
     check_inside_domain(config, s);
     return s;
 }

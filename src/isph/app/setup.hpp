@@ -23,6 +23,9 @@ template <int Dim> struct Setup
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
     Real front_origin_x = 0;               ///< m
     Real fluid_z_min = 0, fluid_z_max = 0; ///< m, initial fluid vertical extent
+    /// m, the lowest wall surface (bottom of every wall shape's bounds; the initial fluid's
+    /// bottom without walls): the datum of the potential energy in series.csv.
+    Real datum_z = 0;
     /// Lattice points of the fluid regions left out for lying on a wall's solid side or surface.
     long dropped_near_wall = 0;
 };

@@ -622,11 +622,16 @@ private:
         const std::string per = Dim == 2 ? " (2D: per metre of width)" : "";
         series_ = std::make_unique<io::CsvWriter>(
             out_ + "/series.csv",
-            std::vector<std::string>{"isph series: one row per series_interval" + per,
-                                     "front_x_m: leading edge of the water connected to the bulk"},
+            std::vector<std::string>{
+                "isph series: one row per series_interval" + per,
+                "front_x_m: leading edge of the water connected to the bulk",
+                fmt::format("potential_energy_J: -sum m g.(x - x_datum), datum z = {:.9g} m (the "
+                            "lowest wall surface)",
+                            setup_.datum_z)},
             std::vector<std::string>{"time_s", "dt_s", "ppe_iterations", "ppe_residual",
                                      "kinetic_energy_J", "fluid_volume_m3", "max_speed_m_s",
-                                     "front_x_m", "free_surface_particles", "fluid_particles"},
+                                     "front_x_m", "free_surface_particles", "fluid_particles",
+                                     "potential_energy_J"},
             at(0));
         std::vector<std::string> gauge_cols{"time_s"};
         for (const auto& g : config_.gauges)
@@ -659,11 +664,15 @@ private:
     {
         auto& ps = setup_.ps;
         measure_grid_.bin(std::span<const Vec<Dim>>(ps.position.data(), us(ps.size())));
-        Real ke = 0, volume = 0, vmax = 0;
+        Real ke = 0, pe = 0, volume = 0, vmax = 0;
         Index surface = 0;
+        const Vec<Dim> g = gravity_of<Dim>(config_);
+        Vec<Dim> datum = Vec<Dim>::Zero();
+        datum[Dim - 1] = setup_.datum_z;
         for (Index i = 0; i < ps.n_fluid; ++i)
         {
             ke += 0.5 * ps.mass[us(i)] * ps.velocity[us(i)].squaredNorm();
+            pe -= ps.mass[us(i)] * g.dot(ps.position[us(i)] - datum);
             volume += ps.mass[us(i)] / ps.density[us(i)];
             vmax = std::max(vmax, ps.velocity[us(i)].norm());
             surface += ps.free_surface[us(i)];
@@ -674,7 +683,7 @@ private:
             measure::front_position<Dim>(ps, config_.spacing, min_depth, setup_.front_origin_x);
         series_->row({t, dt, static_cast<double>(solver.iterations), solver.final_residual, ke,
                       volume, vmax, front, static_cast<double>(surface),
-                      static_cast<double>(ps.n_fluid)});
+                      static_cast<double>(ps.n_fluid), pe});
         final_front_ = front;
         // Gauges: level, and arrival of the front (linear interpolation between samples).
         std::vector<double> gauge_row{t};
