@@ -68,6 +68,10 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.relaxation_full_support_only = c.relaxation_full_support;
     p.relaxation_reference_dt = c.dt ? *c.dt : c.max_dt;
     p.free_surface_threshold = c.free_surface_threshold;
+    p.free_surface_divergence = c.free_surface_divergence;
+    p.physical_free_surface = c.free_surface_condition == "physical";
+    p.free_surface_offset = c.free_surface_offset;
+    p.wall_min_distance = c.wall_guard;
     using PG = typename scheme::SchemeParameters<Dim>::PressureGradient;
     p.pressure_gradient = c.pressure_gradient == "symmetric"    ? PG::symmetric
                           : c.pressure_gradient == "difference" ? PG::difference
@@ -266,6 +270,7 @@ public:
                 setup_.bodies[b].removed = scheme_.bodies()[b].removed;
             removed_total_ += report.removed_particles;
             collisions_total_ += report.collisions;
+            correction_energy_total_ += report.correction_energy;
             max_speed_ = report.max_speed;
             ppe_iterations_sum_ += report.solver.iterations;
             ppe_preconditioner_builds_ += report.solver.preconditioner_fresh ? 1 : 0;
@@ -419,6 +424,7 @@ private:
                                           ? std::uint64_t{0}
                                           : std::uint64_t{force_values_[0].size()});
         c.put("frame_times", frame_times_);
+        c.put_value("correction_energy", correction_energy_total_);
         c.put("scalars",
               std::vector<double>{max_speed_, next_series_, next_vtk_, next_checkpoint_,
                                   previous_front_, previous_time_, final_front_, initial_mass_});
@@ -536,6 +542,8 @@ private:
             force_values_.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(r * row),
                                        flat.begin() + static_cast<std::ptrdiff_t>((r + 1) * row));
         frame_times_ = c.get<double>("frame_times");
+        correction_energy_total_ =
+            c.has("correction_energy") ? c.get_value<double>("correction_energy") : 0.0;
         const auto sc = c.get<double>("scalars");
         max_speed_ = sc[0];
         next_series_ = sc[1];
@@ -627,11 +635,14 @@ private:
                 "front_x_m: leading edge of the water connected to the bulk",
                 fmt::format("potential_energy_J: -sum m g.(x - x_datum), datum z = {:.9g} m (the "
                             "lowest wall surface)",
-                            setup_.datum_z)},
+                            setup_.datum_z),
+                "correction_energy_J: change of kinetic + potential energy made since the start "
+                "by the wall guard, collision and shifting steps (<= 0: they only remove "
+                "energy)"},
             std::vector<std::string>{"time_s", "dt_s", "ppe_iterations", "ppe_residual",
                                      "kinetic_energy_J", "fluid_volume_m3", "max_speed_m_s",
                                      "front_x_m", "free_surface_particles", "fluid_particles",
-                                     "potential_energy_J"},
+                                     "potential_energy_J", "correction_energy_J"},
             at(0));
         std::vector<std::string> gauge_cols{"time_s"};
         for (const auto& g : config_.gauges)
@@ -683,7 +694,7 @@ private:
             measure::front_position<Dim>(ps, config_.spacing, min_depth, setup_.front_origin_x);
         series_->row({t, dt, static_cast<double>(solver.iterations), solver.final_residual, ke,
                       volume, vmax, front, static_cast<double>(surface),
-                      static_cast<double>(ps.n_fluid), pe});
+                      static_cast<double>(ps.n_fluid), pe, correction_energy_total_});
         final_front_ = front;
         // Gauges: level, and arrival of the front (linear interpolation between samples).
         std::vector<double> gauge_row{t};
@@ -1336,6 +1347,8 @@ private:
     std::chrono::steady_clock::time_point last_checkpoint_wall_;
     std::vector<Real> arrival_;
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
+    /// J, sum of the steps' StepReport::correction_energy (series.csv correction_energy_J).
+    double correction_energy_total_ = 0;
     std::vector<double> force_times_;
     std::vector<std::vector<double>> force_values_;
     nlohmann::json peaks_ = nlohmann::json::object();

@@ -104,9 +104,11 @@ struct CaseConfig
 
     // [particles]
     Real spacing = 0.01;        ///< dp, m
-    Real smoothing_ratio = 1.3; ///< h / dp
+    Real smoothing_ratio = 1.2; ///< h / dp
     SourceRef spacing_source;   ///< where particles.spacing was given (memory-check message)
-    std::string kernel = "wendland_c2"; ///< "wendland_c2" | "cubic_spline"
+    /// "cubic_spline" | "wendland_c2". The cubic spline at h = 1.2 dp is the kernel whose square
+    /// lattice the symmetric gradient's pair repulsion leaves neutral (docs/theory.md).
+    std::string kernel = "cubic_spline";
 
     // [time]
     std::optional<Real> dt;      ///< s, fixed step
@@ -130,7 +132,7 @@ struct CaseConfig
     /// "single" | "double": stored precision of the PPE matrix values (sums stay double).
     std::string matrix_precision = "single";
     std::string pressure_gradient =
-        "corrected";                     ///< "corrected" | "hybrid" | "symmetric" | "difference"
+        "symmetric";                     ///< "symmetric" | "hybrid" | "corrected" | "difference"
     bool clamp_negative_pressure = true; ///< gauge pressure < 0 set to 0 after each solve
     // Free-surface consistency of the still state (docs/theory.md, "contact line" and
     // "surface layer"):
@@ -138,9 +140,16 @@ struct CaseConfig
     bool gradient_reference_density = true; ///< corrected/difference gradient over rho_0
     bool consistent_laplacian = true;       ///< PPE Laplacian exact for linear p
     bool relaxation_full_support = true;    ///< density relaxation off next to the surface
+    /// Free surface also where the position divergence is below this fraction of the dimension
+    /// (docs/theory.md, "Free surface"); 0: the density criterion alone.
+    Real free_surface_divergence = 0.75;
+    /// "physical": p = 0 on the surface free_surface_offset dp outside the surface particles;
+    /// "particle": p = 0 on the free-surface particles (docs/theory.md, "Free surface").
+    std::string free_surface_condition = "physical";
+    Real free_surface_offset = 0.5; ///< dp
 
     // [collision] (docs/theory.md, "Particle collision")
-    Real collision_distance = 0.8; ///< in dp: approaching pairs closer than this collide; 0 off
+    Real collision_distance = 0.0; ///< in dp: approaching pairs closer than this collide; 0 off
 
     // [shifting] (Fickian particle shifting, docs/theory.md)
     bool shifting = false;           ///< shift particles down the concentration gradient
@@ -150,6 +159,9 @@ struct CaseConfig
     // [boundary]
     Real slip_ratio = 0.8; ///< beta, default for every wall
     int wall_layers = 3;   ///< layers of wall particles; must fill the kernel support
+    /// Wall guard: a fluid particle may not come closer than this to a wall surface, in dp
+    /// (docs/theory.md, step 9); 0: off.
+    Real wall_guard = 0.25;
 
     std::vector<FluidRegionSpec> fluid_regions;
     std::vector<WallSpec> walls;
@@ -161,7 +173,7 @@ struct CaseConfig
     int filter_order = 2;         ///< Butterworth order (applied forward and backward)
     /// Pressure force on measured walls (docs/theory.md, "Body forces"): "surface" integrates the
     /// interpolated pressure over the wall's exact surface; "pairs" sums the fluid-wall pair terms.
-    std::string force_method = "surface";
+    std::string force_method = "pairs";
     /// Front position / gauge arrival: the front is where the water depth exceeds this, m.
     Real front_min_depth = -1; ///< < 0: 2 * spacing
     /// x from which the front speed is measured (default: max x of the initial fluid), m.

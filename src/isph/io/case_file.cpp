@@ -71,10 +71,11 @@ const KeyList& schema_keys(std::string_view table)
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
           "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
           "gradient_reference_density", "consistent_laplacian", "relaxation_full_support",
-          "amg_reuse_steps", "amg_reuse_slack", "matrix_precision"}},
+          "amg_reuse_steps", "amg_reuse_slack", "matrix_precision", "free_surface_divergence",
+          "free_surface_condition", "free_surface_offset"}},
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"collision", {"distance"}},
-        {"boundary", {"slip_ratio", "wall_layers"}},
+        {"boundary", {"slip_ratio", "wall_layers", "wall_guard"}},
         {"fluid_region", {"box", "polygon", "extrude"}},
         {"wall",
          {"name", "box", "polygon", "extrude", "side", "open_top", "slip_ratio", "measure_force",
@@ -882,8 +883,9 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     const Table pa = section(r, root, "particles");
     c.spacing = req_real(pa, "spacing", above(0), "m");
     c.spacing_source = {file, r.line_of(pa.get("spacing")), "particles.spacing"};
-    c.smoothing_ratio = real(pa, "smoothing_ratio", closed(1.0, 2.5), "h / spacing", 1.3);
-    c.kernel = choice(pa, "kernel", {"wendland_c2", "cubic_spline"}, std::string("wendland_c2"));
+    c.smoothing_ratio =
+        real(pa, "smoothing_ratio", closed(1.0, 2.5), "h / spacing", CaseConfig{}.smoothing_ratio);
+    c.kernel = choice(pa, "kernel", {"wendland_c2", "cubic_spline"}, CaseConfig{}.kernel);
 
     // [time]
     const Table tm = section(r, root, "time");
@@ -930,16 +932,22 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         choice(pp, "matrix_precision", {"single", "double"}, std::string("single"));
     c.pressure_gradient =
         choice(pp, "pressure_gradient", {"corrected", "hybrid", "symmetric", "difference"},
-               std::string("corrected"));
+               std::string("symmetric"));
     c.clamp_negative_pressure = boolean(pp, "clamp_negative_pressure", true);
     c.wall_free_surface = boolean(pp, "wall_free_surface", true);
     c.gradient_reference_density = boolean(pp, "gradient_reference_density", true);
     c.consistent_laplacian = boolean(pp, "consistent_laplacian", true);
     c.relaxation_full_support = boolean(pp, "relaxation_full_support", true);
+    c.free_surface_divergence = real(pp, "free_surface_divergence", right_open(0, 1), "",
+                                     CaseConfig{}.free_surface_divergence);
+    c.free_surface_condition =
+        choice(pp, "free_surface_condition", {"physical", "particle"}, std::string("physical"));
+    c.free_surface_offset =
+        real(pp, "free_surface_offset", left_open(0, 1), "dp", CaseConfig{}.free_surface_offset);
 
     // [collision]
     const Table co = section(r, root, "collision");
-    c.collision_distance = real(co, "distance", right_open(0, 1), "dp", 0.8);
+    c.collision_distance = real(co, "distance", right_open(0, 1), "dp", 0.0);
 
     // [shifting]
     const Table sh = section(r, root, "shifting");
@@ -951,6 +959,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     const Table bd = section(r, root, "boundary");
     c.slip_ratio = real(bd, "slip_ratio", closed(0, 1), "", 0.8);
     c.wall_layers = integer(bd, "wall_layers", 1, 8, 3);
+    c.wall_guard = real(bd, "wall_guard", closed(0, 0.5), "dp", CaseConfig{}.wall_guard);
 
     // [[fluid_region]]
     const auto regions = array_section(r, root, "fluid_region");
@@ -1031,7 +1040,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.filter_order = integer(ms, "filter_order", 1, 8, 2);
     c.front_min_depth = real(ms, "front_min_depth", above(0), "m", -1.0);
     c.front_origin_x = opt_real(ms, "front_origin_x", any_number(), "m");
-    c.force_method = choice(ms, "force_method", {"surface", "pairs"}, std::string("surface"));
+    c.force_method = choice(ms, "force_method", {"surface", "pairs"}, CaseConfig{}.force_method);
 
     // [output]
     const Table out = section(r, root, "output");
@@ -1355,6 +1364,9 @@ std::string resolved_case_toml(const CaseConfig& c)
          defaults.gradient_reference_density);
     flag("consistent_laplacian", c.consistent_laplacian, defaults.consistent_laplacian);
     flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
+    os << "free_surface_divergence = " << toml_real(c.free_surface_divergence) << "\n"
+       << "free_surface_condition = " << toml_string(c.free_surface_condition) << "\n"
+       << "free_surface_offset = " << toml_real(c.free_surface_offset) << "\n";
     if (c.amg_reuse_steps != defaults.amg_reuse_steps)
         os << "amg_reuse_steps = " << c.amg_reuse_steps << "\n";
     if (c.amg_reuse_slack != defaults.amg_reuse_slack)
@@ -1374,7 +1386,8 @@ std::string resolved_case_toml(const CaseConfig& c)
            << "max_shift = " << toml_real(c.shifting_max) << "\n";
     os << "\n[boundary]\n"
        << "slip_ratio = " << toml_real(c.slip_ratio) << "\n"
-       << "wall_layers = " << c.wall_layers << "\n";
+       << "wall_layers = " << c.wall_layers << "\n"
+       << "wall_guard = " << toml_real(c.wall_guard) << "\n";
     for (const auto& f : c.fluid_regions)
     {
         os << "\n[[fluid_region]]\n";

@@ -124,9 +124,11 @@ IsphScheme<Dim>::IsphScheme(const SchemeParameters<Dim>& parameters,
     // Lattice normalisation of the operators (docs/theory.md): on the initial lattice the
     // discrete gradient and Laplacian fall short of the exact ones by constant factors (their
     // kernel moments); dividing by them keeps the hydrostatic balance exact on the lattice.
-    // Constants preserve the pair antisymmetry, so momentum is still conserved.
+    // Constants preserve the pair antisymmetry, so momentum is still conserved. The moments are
+    // taken with the particles' own volume m / rho_0 = dp^D / lattice_sum, the V_j of the pair
+    // sums, so that the symmetric gradient of a linear field is exact on the lattice.
     {
-        const Real dp = parameters_.dp, vol = std::pow(dp, Dim);
+        const Real dp = parameters_.dp, vol = mass_ / parameters_.rho_0;
         const int n = static_cast<int>(std::ceil(kernel_.support() / dp)) + 1;
         Real m1 = 0, m2 = 0;
         for (int a = -n; a <= n; ++a)
@@ -270,11 +272,30 @@ template <int Dim> void IsphScheme<Dim>::compute_density(particles::ParticleSet<
 template <int Dim> void IsphScheme<Dim>::detect_free_surface(particles::ParticleSet<Dim>& ps)
 {
     PhaseTimer timer(seconds_[density_free_surface]);
-    // Density criterion (docs/theory.md): rho_i / rho_0 < threshold -> free surface, p = 0.
+    // Density criterion (docs/theory.md): rho_i / rho_0 < threshold -> free surface; and the
+    // position divergence, which also sees a support that is sparse or one-sided but dense
+    // enough by the summation (a splash particle among splash particles).
     const Real limit = parameters_.free_surface_threshold * parameters_.rho_0;
+    const Real divergence_limit = parameters_.free_surface_divergence * Dim;
+    const Real volume = mass_ / parameters_.rho_0; // the lattice volume of gradient_scale_
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < ps.n_fluid; ++i)
-        ps.free_surface[us(i)] = ps.density[us(i)] < limit ? 1 : 0;
+    {
+        bool surface = ps.density[us(i)] < limit;
+        if (!surface && divergence_limit > 0)
+        {
+            Real div_r = 0;
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const auto j = us(fluid_neighbors_.indices[us(a)]);
+                const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
+                div_r -= volume * r_ij.dot(kernel_.gradient(r_ij, r_ij.norm()));
+            }
+            surface = gradient_scale_ * div_r < divergence_limit;
+        }
+        ps.free_surface[us(i)] = surface ? 1 : 0;
+    }
 }
 
 template <int Dim>
@@ -539,10 +560,52 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     const Index nf = ps.n_fluid, n = ps.size();
     anchor_free_surface(ps);
     // Unknowns: fluid particles not on the free surface, wall particles with a wet marker.
+    // Free-surface particles with a physical-surface row (docs/theory.md, "Free surface"): p = 0
+    // lies d = free_surface_offset * dp outside the particle along its outward normal n, so
+    // p_i + d n . grad(p)_i = 0 with the corrected gradient grad(p)_i = B_i^-1 sum_j V_j (p_j -
+    // p_i) grad_w_ij over the same neighbours as the corrector's (known walls left out). Where
+    // B is degenerate (a lone droplet) the row falls back to the Dirichlet p_i = 0.
+    const bool physical_surface = parameters_.physical_free_surface;
+    const bool skip_known_walls = parameters_.wall_free_surface;
+    std::vector<std::uint8_t> surface_row(us(nf), 0);
+    if (physical_surface)
+    {
+        surface_row_normal_.assign(us(nf), Vec<Dim>::Zero());
+#pragma omp parallel for schedule(static)
+        for (Index i = 0; i < nf; ++i)
+        {
+            if (!ps.free_surface[us(i)])
+                continue;
+            Mat<Dim> b = Mat<Dim>::Zero();
+            Vec<Dim> sum_grad = Vec<Dim>::Zero();
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const auto j = us(fluid_neighbors_.indices[us(a)]);
+                if (skip_known_walls && static_cast<Index>(j) >= nf && wall_known_[j - us(nf)])
+                    continue;
+                const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
+                const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
+                const Real v_j = ps.mass[j] / ps.density[j];
+                b -= v_j * g * r_ij.transpose();
+                sum_grad += v_j * g;
+            }
+            if (!(std::abs(b.determinant()) > parameters_.min_correction_determinant))
+                continue;
+            const Mat<Dim> b_inv = b.inverse();
+            // Outward normal: the corrected gradient of the colour function, reversed.
+            const Vec<Dim> normal = -(b_inv * sum_grad);
+            const Real length = normal.norm();
+            if (!(length > 1e-12))
+                continue;
+            surface_row_normal_[us(i)] = b_inv.transpose() * (normal / length);
+            surface_row[us(i)] = 1;
+        }
+    }
     unknown_.assign(us(n), -1);
     Index m = 0;
     for (Index i = 0; i < nf; ++i)
-        if (!ps.free_surface[us(i)])
+        if (!ps.free_surface[us(i)] || surface_row[us(i)])
             unknown_[us(i)] = m++;
     for (Index k = 0; k < ps.n_wall; ++k)
         if (!wall_known_[us(k)])
@@ -562,7 +625,13 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
         if (row < 0)
             continue;
         Index count = 1;
-        if (i < nf)
+        if (i < nf && surface_row[us(i)])
+        {
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+                count += unknown_[us(fluid_neighbors_.indices[us(a)])] >= 0 ? 1 : 0;
+        }
+        else if (i < nf)
         {
             for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
                  ++a)
@@ -612,7 +681,38 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
         Index pos = matrix.offsets[us(row)];
         const Index diag_pos = pos++;
         matrix.cols[us(diag_pos)] = row;
-        if (i < nf)
+        if (i < nf && surface_row[us(i)])
+        {
+            // Physical-surface row: p_i (1 - sum_j c_j) + sum_j c_j p_j = 0,
+            // c_j = d V_j (B_i^-T n_i) . grad_w_ij. Known walls carry p = 0 and stay out of the
+            // gradient, as in the corrector.
+            const Real d = parameters_.free_surface_offset * parameters_.dp;
+            const Vec<Dim>& bn = surface_row_normal_[us(i)];
+            Real diag = 1;
+            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
+                 ++a)
+            {
+                const auto j = us(fluid_neighbors_.indices[us(a)]);
+                const bool known_wall = static_cast<Index>(j) >= nf && wall_known_[j - us(nf)] != 0;
+                if (skip_known_walls && known_wall)
+                    continue;
+                const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
+                const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
+                const auto c = static_cast<typename Matrix::value_type>(
+                    d * (ps.mass[j] / ps.density[j]) * bn.dot(g));
+                diag -= c;
+                const Index col = unknown_[j];
+                if (col >= 0)
+                {
+                    matrix.cols[us(pos)] = col;
+                    matrix.values[us(pos)] = c;
+                    ++pos;
+                }
+            }
+            matrix.values[us(diag_pos)] = static_cast<typename Matrix::value_type>(diag);
+            rhs_[us(row)] = 0;
+        }
+        else if (i < nf)
         {
             // Fluid row: -lap(p)_i = -source_i (sign flipped for a positive diagonal).
             const Vec<Dim>& x_i = ps.position[us(i)];
@@ -954,7 +1054,7 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
     // add_surface_pressure_loads instead: the pair sum is exact only on the lattice and drifts
     // with the particle disorder in proportion to the absolute pressure (docs/theory.md).
     const bool surface = parameters_.surface_force;
-    const Real force_scale = gradient_scale_ * lattice_sum_ * lattice_sum_;
+    const Real force_scale = gradient_scale_;
     for_each_fluid_wall_pair(
         ps,
         [&](Index i, Index j, const Vec<Dim>&, const Vec<Dim>& g)
@@ -1119,9 +1219,15 @@ template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSe
     collision_count_ = pairs;
     if (pairs == 0)
         return;
-#pragma omp parallel for schedule(static)
+    Real energy = 0;
+#pragma omp parallel for schedule(static) reduction(+ : energy)
     for (Index i = 0; i < nf; ++i)
+    {
+        const Vec<Dim> before = ps.velocity[us(i)];
         ps.velocity[us(i)] += collision_du_[us(i)];
+        energy += 0.5 * ps.mass[us(i)] * (ps.velocity[us(i)].squaredNorm() - before.squaredNorm());
+    }
+    correction_energy_ += energy;
     if (wall_pairs == 0)
         return;
     // The walls' share: the impulse -m_i du_i of each fluid-wall collision, as a force over dt,
@@ -1152,13 +1258,17 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
     PhaseTimer timer(seconds_[corrector]);
     const Index nf = ps.n_fluid;
     const Real min_gap = parameters_.wall_min_distance * parameters_.dp;
+    const bool guard = min_gap > 0;
     Index corrected = 0;
-#pragma omp parallel for schedule(static) reduction(+ : corrected)
+    Real energy = 0;
+#pragma omp parallel for schedule(static) reduction(+ : corrected, energy)
     for (Index i = 0; i < nf; ++i)
     {
         Vec<Dim>& x = ps.position[us(i)];
         const Vec<Dim> x_before = x;
         x += dt * ps.velocity[us(i)];
+        if (!guard)
+            continue;
         // Wall guard (docs/theory.md): the pressure keeps fluid off the walls, except where
         // particles carry the Dirichlet p = 0 (thin jets, spray), which nothing would stop.
         // A particle may not move closer than min_gap to the surface of its nearest wall
@@ -1191,15 +1301,21 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
         const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
         if (gap < floor)
         {
+            const Vec<Dim> u_before = ps.velocity[us(i)];
             x += (floor - gap) * n;
             const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
             const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
             if (un < 0)
                 ps.velocity[us(i)] -= un * n;
             ++corrected;
+            // Its energy: the velocity removed, and the height the push back changed.
+            energy +=
+                0.5 * ps.mass[us(i)] * (ps.velocity[us(i)].squaredNorm() - u_before.squaredNorm()) -
+                ps.mass[us(i)] * parameters_.gravity.dot((floor - gap) * n);
         }
     }
     wall_guard_count_ = corrected;
+    correction_energy_ += energy;
     // Walls translate rigidly with their body's velocity (fixed walls: zero).
     for (Index k = 0; k < ps.n_wall; ++k)
     {
@@ -1286,6 +1402,10 @@ template <int Dim> void IsphScheme<Dim>::shift_particles(particles::ParticleSet<
             if (gap_to_wall_surface(ps, us(nearest), x) < min_gap)
                 continue;
         }
+        correction_energy_ +=
+            0.5 * ps.mass[us(i)] *
+                (velocity[us(i)].squaredNorm() - ps.velocity[us(i)].squaredNorm()) -
+            ps.mass[us(i)] * parameters_.gravity.dot(dr);
         ps.position[us(i)] = x;
         ps.velocity[us(i)] = velocity[us(i)];
         largest = std::max(largest, dr.norm());
@@ -1312,6 +1432,7 @@ template <int Dim>
 StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, Real dt)
 {
     StepReport<Dim> report;
+    correction_energy_ = 0;
     remove_walls_due(ps, t);
     update_neighbors(ps);
     compute_density(ps);
@@ -1348,6 +1469,7 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     report.wall_guard_corrections = wall_guard_count_;
     shift_particles(ps, dt);
     report.max_shift = max_shift_;
+    report.correction_energy = correction_energy_;
     report.removed_particles = remove_escaped(ps);
     for (Index i = 0; i < ps.n_fluid; ++i)
         report.free_surface_count += ps.free_surface[us(i)];

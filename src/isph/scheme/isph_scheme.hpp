@@ -34,7 +34,18 @@ template <int Dim> struct SchemeParameters
     /// Gauge pressure below zero set to zero after the solve (free-surface flows; docs/theory.md).
     bool clamp_negative_pressure = true;
     Real free_surface_threshold = 0.95; ///< rho_i / rho_0 below this: free surface
-    Real marker_min_support = 0.1;      ///< Shepard sum below this: dry marker
+    /// Also free surface where the position divergence div(r)_i = -sum_j dp^D r_ij . grad_w_ij
+    /// (lattice-normalised: Dim with a full support) is below this fraction of Dim (Lee et al.
+    /// 2008; Lind et al. 2012): catches sparse, one-sided supports whose summation density
+    /// still reads near rho_0 (splash and jet particles). 0: off.
+    Real free_surface_divergence = 0.75;
+    /// Free-surface condition (docs/theory.md, "Free surface"): true, p = 0 on the physical
+    /// surface free_surface_offset * dp outside a free-surface particle along its outward
+    /// normal, p_i + d n . grad(p)_i = 0 (a Robin row per free-surface particle); false, the
+    /// Dirichlet p = 0 on the free-surface particles themselves.
+    bool physical_free_surface = true;
+    Real free_surface_offset = 0.5; ///< d / dp
+    Real marker_min_support = 0.1;  ///< Shepard sum below this: dry marker
     /// Marker interpolation (docs/theory.md): linear-consistent (first-order moving least
     /// squares) where the moment matrix is well conditioned, Shepard otherwise; false: Shepard.
     bool linear_marker_interpolation = true;
@@ -63,7 +74,7 @@ template <int Dim> struct SchemeParameters
     /// Kernel-gradient correction only where det(B) exceeds this (a well-filled support);
     /// otherwise the plain, lattice-normalised gradient.
     Real min_correction_determinant = 0.1;
-    Real wall_min_distance = 0.25; ///< wall guard: closest approach to a wall surface, in dp
+    Real wall_min_distance = 0.25; ///< wall guard: closest approach to a wall surface, in dp; 0 off
     /// Corrector's pressure gradient (docs/theory.md).
     enum class PressureGradient
     {
@@ -71,13 +82,13 @@ template <int Dim> struct SchemeParameters
         symmetric,  ///< momentum-conserving symmetric form
         difference, ///< plain difference form
         hybrid,     ///< corrected at free-surface particles, symmetric elsewhere
-    } pressure_gradient = PressureGradient::corrected;
+    } pressure_gradient = PressureGradient::symmetric;
     /// Particle collision (docs/theory.md, "Particle collision"): an approaching pair closer than
     /// collision_distance * dp loses its approach velocity along the line of centres (a perfectly
     /// inelastic normal collision; momentum conserved; a wall particle counts as an infinite mass
     /// moving with its body). 0: off. It stands in for the pairwise repulsion the corrected
     /// gradient lacks and is inactive on any lattice of spacing dp.
-    Real collision_distance = 0.8;
+    Real collision_distance = 0;
     /// Pressure force on bodies with surface elements (docs/theory.md, "Body forces"): true, the
     /// integral -sum p(x_e) n_e A_e of the pressure interpolated at the surface; false, the
     /// symmetric fluid-wall pair terms.
@@ -131,6 +142,9 @@ template <int Dim> struct StepReport
     std::vector<bodies::BodyLoad<Dim>> loads; ///< per body, at the end of the step
     Real max_speed = 0;                       ///< m/s after the step
     Real max_shift = 0;                       ///< m, largest shifting displacement this step
+    /// J (2D: J/m), change of E_kin + E_pot made this step by the corrections outside the
+    /// projection (wall guard, collision, shifting): zero or negative unless one adds energy.
+    Real correction_energy = 0;
 };
 
 /// The stabilised ISPH scheme over a particle set.
@@ -289,10 +303,15 @@ private:
     Real lattice_moment_det_ = 1; ///< moment determinant of a full lattice support
     Index wall_guard_count_ = 0;
     Index collision_count_ = 0;
+    Real correction_energy_ = 0;         ///< this step's correction_energy (StepReport)
     std::vector<Vec<Dim>> collision_du_; ///< per fluid particle, this step's collision change
     Index unanchored_count_ = 0;
     Real max_shift_ = 0;
-    std::vector<Index> unknown_;              ///< particle -> PPE unknown, -1 if p is known
+    std::vector<Index> unknown_; ///< particle -> PPE unknown, -1 if p is known
+    /// Per fluid particle on the free surface with a physical-surface row this step: the
+    /// corrected-gradient weights' transpose applied to the outward normal, B_i^-T n_i (zero
+    /// where the row falls back to the Dirichlet p = 0: degenerate support).
+    std::vector<Vec<Dim>> surface_row_normal_;
     linsolve::CsrMatrixSingle matrix_single_; ///< the PPE matrix, single_precision_matrix
     linsolve::CsrMatrix matrix_double_;       ///< or in double (the other one is empty)
     std::vector<Real> rhs_, x_;
