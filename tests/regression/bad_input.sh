@@ -25,6 +25,7 @@ expect end_before_start "end_before_start.toml:7: key 'case.end_time'" 's/^end_t
 expect negative_spacing "negative_spacing.toml:15: key 'particles.spacing'" 's/^spacing = 0.01/spacing = -0.01/'
 expect empty_fluid     "the fluid is empty" 's/box = { min = \[0.0, 0.0\], max = \[0.3, 0.6\] }/box = { min = [0.1, 0.1], max = [0.103, 0.103] }/'
 expect gauge_outside   "gauge_outside.toml:43: key 'gauge\[0\].x'" 's/^x = 0.9/x = 5.0/'
+expect arrival_depth   "arrival_depth.toml:44: key 'gauge\[0\].arrival_depth': value 0.9 is out of range: must be in (0, 0.8)" 's/^x = 0.9/x = 0.9\narrival_depth = 0.9/'
 expect probe_outside   "probe_outside.toml:47: key 'probe\[0\].position'" 's/^position = \[0.0, 0.05\]/position = [9.0, 0.05]/'
 expect body_outside    "obstacle 'block'" '$a\
 \

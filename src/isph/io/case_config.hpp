@@ -72,6 +72,8 @@ struct GaugeSpec
     std::string name;
     Real x = 0;
     Real y = 0; ///< 3D only
+    /// m: the gauge's arrival is the first time the water depth on its line reaches this.
+    Real arrival_depth = 0.005;
     SourceRef source;
     long x_line = 0, y_line = 0; ///< lines of the keys (messages)
 };
@@ -162,7 +164,8 @@ struct CaseConfig
     /// Pressure force on measured walls (docs/theory.md, "Body forces"): "surface" integrates the
     /// interpolated pressure over the wall's exact surface; "pairs" sums the fluid-wall pair terms.
     std::string force_method = "surface";
-    /// Front position / gauge arrival: the front is where the water depth exceeds this, m.
+    /// Front position (series.csv front_x_m, the gauges' front_arrival_time_s): the front is
+    /// where the water depth exceeds this, m.
     Real front_min_depth = -1; ///< < 0: 2 * spacing
     /// x from which the front speed is measured (default: max x of the initial fluid), m.
     std::optional<Real> front_origin_x;

@@ -79,7 +79,7 @@ const KeyList& schema_keys(std::string_view table)
         {"wall",
          {"name", "box", "polygon", "extrude", "side", "open_top", "slip_ratio", "measure_force",
           "moment_point", "remove_at"}},
-        {"gauge", {"name", "x", "y"}},
+        {"gauge", {"name", "x", "y", "arrival_depth"}},
         {"probe", {"name", "position"}},
         {"measure",
          {"filter_cutoff_hz", "filter_order", "front_min_depth", "front_origin_x", "force_method"}},
@@ -993,6 +993,30 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     }
 
     // [[gauge]]
+    // A gauge's arrival_depth must lie below the height of the geometry (lowest to highest z of
+    // the walls and fluid regions), the deepest water the case can hold.
+    Real z_lo = inf, z_hi = -inf;
+    const auto extend_z =
+        [&](const std::optional<BoxSpec>& box, const std::optional<PolygonSpec>& polygon)
+    {
+        const auto z = static_cast<std::size_t>(c.dimensions - 1);
+        if (box)
+        {
+            z_lo = std::min(z_lo, box->min[z]);
+            z_hi = std::max(z_hi, box->max[z]);
+        }
+        if (polygon)
+            for (const auto& v : polygon->vertices)
+            {
+                z_lo = std::min(z_lo, v[1]);
+                z_hi = std::max(z_hi, v[1]);
+            }
+    };
+    for (const auto& f : c.fluid_regions)
+        extend_z(f.box, f.polygon);
+    for (const auto& w : c.walls)
+        extend_z(w.box, w.polygon);
+    const Real height = z_hi - z_lo;
     UniqueNames gauge_names("gauge");
     for (const auto& t : array_section(r, root, "gauge"))
     {
@@ -1008,6 +1032,9 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         }
         else if (t.get("y") != nullptr)
             r.fail(t.get("y"), t.key("y"), "'y' is only valid in 3D (case.dimensions = 2)");
+        g.arrival_depth = real(t, "arrival_depth", open_interval(0, height),
+                               "m; the domain's height is " + plain_number(height) + " m",
+                               GaugeSpec{}.arrival_depth);
         g.source = source_ref(t);
         c.gauges.push_back(std::move(g));
     }
@@ -1410,6 +1437,10 @@ std::string resolved_case_toml(const CaseConfig& c)
            << "x = " << toml_real(g.x) << "\n";
         if (d == 3)
             os << "y = " << toml_real(g.y) << "\n";
+        // Only when not the default, so that the hash of every case written before the key
+        // existed, and with it old checkpoints and summaries, still match.
+        if (g.arrival_depth != GaugeSpec{}.arrival_depth)
+            os << "arrival_depth = " << toml_real(g.arrival_depth) << "\n";
     }
     for (const auto& p : c.probes)
         os << "\n[[probe]]\n"

@@ -306,6 +306,7 @@ void expect_same(const CaseConfig& a, const CaseConfig& b)
         EXPECT_EQ(a.gauges[i].name, b.gauges[i].name);
         EXPECT_EQ(a.gauges[i].x, b.gauges[i].x);
         EXPECT_EQ(a.gauges[i].y, b.gauges[i].y);
+        EXPECT_EQ(a.gauges[i].arrival_depth, b.gauges[i].arrival_depth);
         EXPECT_EQ(a.gauges[i].source.key, b.gauges[i].source.key);
     }
     ASSERT_EQ(a.probes.size(), b.probes.size());
@@ -406,6 +407,7 @@ TEST(CaseFile, DamBreak2D)
     ASSERT_EQ(c.gauges.size(), 1u);
     EXPECT_EQ(c.gauges[0].name, "G1");
     EXPECT_EQ(c.gauges[0].x, 0.3);
+    EXPECT_EQ(c.gauges[0].arrival_depth, 0.005);
     EXPECT_EQ(c.gauges[0].source.key, "gauge[0]");
     EXPECT_EQ(c.gauges[0].source.line, line_of(dambreak, "[[gauge]]"));
     ASSERT_EQ(c.probes.size(), 1u);
@@ -891,6 +893,27 @@ TEST(CaseFileError, GaugeYOnlyIn3D)
     expect_located(error_of(no_y), line_of(no_y, "[[gauge]]"), "gauge[0].y");
 }
 
+TEST(CaseFileError, GaugeArrivalDepthBelowTheDomainHeight)
+{
+    // The dam break's geometry spans z = 0 .. 0.6 m (the tank): valid (0, 0.6) m.
+    for (const std::string value : {"0.0", "-0.01", "0.6", "1"})
+    {
+        const std::string text = replace(dambreak, "x = 0.3", "x = 0.3\narrival_depth = " + value);
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "arrival_depth"), "gauge[0].arrival_depth");
+        EXPECT_TRUE(
+            has(e, "is out of range: must be in (0, 0.6) (m; the domain's height is 0.6 m)"))
+            << e.what();
+    }
+    const InputError s = error_of(dambreak, {"gauge.G1.arrival_depth=0.75"});
+    EXPECT_EQ(s.file(), "case.toml");
+    EXPECT_EQ(s.key(), "gauge[0].arrival_depth");
+    EXPECT_TRUE(has(s, "value 0.75 is out of range")) << s.what();
+    EXPECT_TRUE(has(s, "(from --set 'gauge.G1.arrival_depth=0.75')")) << s.what();
+    const InputError t = error_of(dambreak, {"gauge[0].arrival_depth=\"deep\""});
+    EXPECT_TRUE(has(t, "wrong type")) << t.what();
+}
+
 TEST(CaseFileError, ShapeAndSideRules)
 {
     {
@@ -959,12 +982,13 @@ TEST(CaseFileOverride, IndexedAndNamedElements)
         dambreak, "case.toml",
         {"wall[1].slip_ratio=0.25", "wall.tank.slip_ratio=0.5", "wall[0].box.max=[2.0, 0.7]",
          "gauge.G1.x=0.45", "probe[0].position=[1.5, 0.02]", "fluid_region[0].box.max=[0.5, 0.2]",
-         "wall.block.side=inside"});
+         "wall.block.side=inside", "gauge.G1.arrival_depth=0.01"});
     EXPECT_EQ(c.walls[1].slip_ratio, 0.25);
     EXPECT_EQ(c.walls[0].slip_ratio, 0.5);
     EXPECT_EQ(c.walls[0].box->max, (A3{2.0, 0.7, 0.0}));
     EXPECT_EQ(c.walls[0].box->min, (A3{0.0, 0.0, 0.0}));
     EXPECT_EQ(c.gauges[0].x, 0.45);
+    EXPECT_EQ(c.gauges[0].arrival_depth, 0.01);
     EXPECT_EQ(c.probes[0].position, (A3{1.5, 0.02, 0.0}));
     EXPECT_EQ(c.fluid_regions[0].box->max, (A3{0.5, 0.2, 0.0}));
     EXPECT_EQ(c.walls[1].side, WallSpec::Side::inside);
@@ -1034,6 +1058,13 @@ TEST(CaseFileResolved, RoundTrip2D)
     EXPECT_EQ(text.find("cfl"), std::string::npos) << text;
     EXPECT_EQ(text.find("max_dt"), std::string::npos) << text;
     EXPECT_NE(text.find("preconditioner = \"amg\""), std::string::npos) << text;
+    // A gauge's arrival_depth is written only when it is not the default 0.005 m.
+    EXPECT_EQ(text.find("arrival_depth"), std::string::npos) << text;
+    const CaseConfig deep =
+        parse_case_string(dambreak, "case.toml", {"gauge[0].arrival_depth=0.02"});
+    const std::string deep_text = isph::io::resolved_case_toml(deep);
+    EXPECT_NE(deep_text.find("x = 0.3\narrival_depth = 0.02\n"), std::string::npos) << deep_text;
+    expect_same(deep, parse_case_string(deep_text, "resolved.toml"));
 }
 
 TEST(CaseFileResolved, RoundTrip3D)
@@ -1089,6 +1120,14 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
                      parse_case_string(dambreak, "case.toml", {"boundary.slip_ratio=0.7"})));
     EXPECT_NE(h, isph::io::case_hash(
                      parse_case_string(dambreak, "case.toml", {"wall.block.slip_ratio=0.8"})));
+    // A gauge's arrival_depth at its default keeps the hash of the cases written before the
+    // key existed (the pinned value above); another value changes it, also for a restart.
+    EXPECT_EQ(h, isph::io::case_hash(
+                     parse_case_string(dambreak, "case.toml", {"gauge.G1.arrival_depth=0.005"})));
+    const CaseConfig deep =
+        parse_case_string(dambreak, "case.toml", {"gauge.G1.arrival_depth=0.01"});
+    EXPECT_NE(h, isph::io::case_hash(deep));
+    EXPECT_NE(isph::io::restart_hash(a), isph::io::restart_hash(deep));
     // ppe.amg_reuse_steps is part of the case (written when not the default) but may change on
     // a restart: it changes the pressure only within the solver tolerance.
     const CaseConfig reuse = parse_case_string(dambreak, "case.toml", {"ppe.amg_reuse_steps=1"});
