@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 
@@ -374,6 +375,63 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
 }
 
 template <int Dim>
+Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x, Real y, Real tol)
+{
+    // How deep a point lies in the deepest solid (<= 0: on the fluid side of every wall).
+    const auto depth = [&](const Vec<Dim>& p)
+    {
+        Real deepest = -std::numeric_limits<Real>::infinity();
+        for (std::size_t w = 0; w < setup.wall_shapes.size(); ++w)
+        {
+            if (setup.bodies[w].removed)
+                continue;
+            const Real sd = setup.wall_shapes[w]->closest(p).signed_distance;
+            if (setup.wall_fluid_inside[w])
+            {
+                Vec<Dim> lo, hi;
+                setup.wall_shapes[w]->bounds(lo, hi);
+                if (!config.walls[w].open_top)
+                    deepest = std::max(deepest, sd);
+                else if (p[Dim - 1] <= hi[Dim - 1]) // above it: its fluid side
+                    deepest = std::max(deepest, std::min(sd, hi[Dim - 1] - p[Dim - 1]));
+            }
+            else
+                deepest = std::max(deepest, -sd);
+        }
+        return deepest;
+    };
+    Vec<Dim> p = setup.domain_lo;
+    p[0] = x;
+    if constexpr (Dim == 3)
+        p[1] = y;
+    // A step by the depth stays in the solid and ends on its surface when the surface above is
+    // the nearest (exact at a horizontal face, geometric convergence at a slanted one). On a
+    // surface, a solid that starts right above it (an obstacle standing on the floor) is
+    // entered by a step of 1000 tol; its depth then doubles with each step until the face
+    // above is the nearest.
+    const Real probe = 1000 * tol;
+    for (int iteration = 0; iteration < 100000 && p[Dim - 1] <= setup.domain_hi[Dim - 1];
+         ++iteration)
+    {
+        const Real d = depth(p);
+        if (d > tol)
+        {
+            p[Dim - 1] += d;
+            continue;
+        }
+        Vec<Dim> above = p;
+        above[Dim - 1] += probe;
+        if (depth(above) > 0.5 * probe)
+        {
+            p = above;
+            continue;
+        }
+        return p[Dim - 1];
+    }
+    return std::numeric_limits<Real>::quiet_NaN();
+}
+
+template <int Dim>
 long count_particles_inside_walls(const Setup<Dim>& setup, const particles::ParticleSet<Dim>& ps)
 {
     // A closest-point query per particle and wall shape: the largest serial part of the
@@ -407,6 +465,8 @@ long count_particles_inside_walls(const Setup<Dim>& setup, const particles::Part
 
 template Setup<2> build_setup<2>(const io::CaseConfig&);
 template Setup<3> build_setup<3>(const io::CaseConfig&);
+template Real bed_elevation<2>(const Setup<2>&, const io::CaseConfig&, Real, Real, Real);
+template Real bed_elevation<3>(const Setup<3>&, const io::CaseConfig&, Real, Real, Real);
 template long count_particles_inside_walls<2>(const Setup<2>&, const particles::ParticleSet<2>&);
 template long count_particles_inside_walls<3>(const Setup<3>&, const particles::ParticleSet<3>&);
 

@@ -34,6 +34,13 @@ template <int Dim> struct Setup
 /// Throws InputError naming the file, line and key for geometry errors.
 template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config);
 
+/// Bed elevation under a gauge: the lowest z of the vertical line through x (3D: and y) above
+/// which the line runs on the fluid side of every wall not removed (above an open-top
+/// container counts as its fluid side), from the walls' exact shapes; NaN when the line is
+/// solid up to domain_hi. Exact at horizontal faces, within `tol` (> 0) at slanted ones.
+template <int Dim>
+Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x, Real y, Real tol);
+
 /// Count fluid particles that lie on the solid side of a wall surface (leaks).
 template <int Dim>
 long count_particles_inside_walls(const Setup<Dim>& setup, const particles::ParticleSet<Dim>& ps);

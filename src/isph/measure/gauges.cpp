@@ -36,6 +36,33 @@ Real gauge_level(const particles::ParticleSet<Dim>& ps, const neighbors::CellGri
     return std::numeric_limits<Real>::quiet_NaN();
 }
 
+Real gauge_depth(Real level, Real bed_z)
+{
+    if (std::isnan(bed_z))
+        return std::numeric_limits<Real>::quiet_NaN();
+    if (std::isnan(level))
+        return 0;
+    return std::max<Real>(0, level - bed_z);
+}
+
+void DepthArrival::sample(Real t, Real depth, Real threshold)
+{
+    if (std::isnan(arrival_time) && !missed && !std::isnan(depth) && depth >= threshold)
+    {
+        if (!std::isnan(previous_depth)) // below the threshold, else it would have arrived
+            arrival_time = previous_time + (t - previous_time) * (threshold - previous_depth) /
+                                               (depth - previous_depth);
+        else if (history_unknown)
+            missed = true;
+        else
+            arrival_time = t;
+    }
+    if (!std::isnan(depth))
+        history_unknown = false;
+    previous_time = t;
+    previous_depth = depth;
+}
+
 template <int Dim>
 Real probe_pressure(const particles::ParticleSet<Dim>& ps, const neighbors::CellGrid<Dim>& grid,
                     const sph::Kernel<Dim>& kernel, const Vec<Dim>& x, Real min_fluid_support)

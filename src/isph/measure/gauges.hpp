@@ -19,6 +19,29 @@ template <int Dim>
 Real gauge_level(const particles::ParticleSet<Dim>& ps, const neighbors::CellGrid<Dim>& grid,
                  const sph::Kernel<Dim>& kernel, Real x, Real y, Real z_lo, Real z_hi, Real dp);
 
+/// Water depth on a gauge's line: `level` (gauge_level, NaN = dry) above the bed elevation
+/// `bed_z`, never negative; 0 when dry, NaN when there is no bed (the line lies in a solid).
+Real gauge_depth(Real level, Real bed_z);
+
+/// A gauge's arrival by depth: the first time its water depth reaches `threshold`, linearly
+/// interpolated between the sample before (a dry sample counts as depth 0) and the first sample
+/// at or above the threshold; the first sample itself when there is no sample before it. The
+/// members are the whole state (checkpoints store them).
+struct DepthArrival
+{
+    Real arrival_time = std::numeric_limits<Real>::quiet_NaN(); ///< s; NaN: not yet
+    Real previous_time = std::numeric_limits<Real>::quiet_NaN();
+    Real previous_depth = std::numeric_limits<Real>::quiet_NaN(); ///< NaN: no usable sample
+    /// The samples before the next one are unknown (a restart from a checkpoint without this
+    /// state): a first sample already at the threshold arrived at an unknown time, and the
+    /// arrival stays NaN (`missed`).
+    bool history_unknown = false;
+    bool missed = false;
+
+    /// Take the sample (t, depth); depth NaN (no bed) is no usable sample.
+    void sample(Real t, Real depth, Real threshold);
+};
+
 /// Pressure at a point by Shepard interpolation over fluid and wall particles; NaN when the
 /// fluid share of the support, sum_fluid V_j W, is below `min_fluid_support` (dry probe).
 template <int Dim>
