@@ -1,17 +1,27 @@
 #!/usr/bin/env bash
 # Restart regression (issue 5): a run of N steps and a run stopped at a checkpoint and restarted
-# give bit-identical series, gauges, probes, frames and final state; SIGTERM stops with exit 5
+# give bit-identical series, gauges, probes, forces, frames, final state and summary.json's
+# gauge arrivals and force peaks (the water reaches gauge G2 before the mid-run checkpoint and
+# G1 after it; the tank's load has all four parts); SIGTERM stops with exit 5
 # and a checkpoint that restarts to the same result; a changed case, a truncated and a foreign
 # checkpoint are refused with exit 2. The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
-case_file="$src/cases/dambreak_2d.toml"
-common=(--quiet --set case.end_time=0.2 --set output.checkpoint_interval=0.1 --set output.vtk_interval=0.05)
+case_file="$out/dambreak_2d.toml"
+sed -e 's/^x = 0.9/x = 0.55/' "$src/cases/dambreak_2d.toml" > "$case_file"
+printf '\n[[gauge]]\nname = "G2"\nx = 0.4\n' >> "$case_file"
+common=(--quiet --set case.end_time=0.2 --set output.checkpoint_interval=0.1 --set output.vtk_interval=0.05
+        --set wall.tank.measure_force=true)
 fail=0
 same() { # folderA folderB
-  for f in series.csv gauges.csv probes.csv particles.pvd; do
+  for f in series.csv gauges.csv probes.csv forces.csv particles.pvd; do
     cmp -s "$1/$f" "$2/$f" || { echo "FAIL: $f differs between $1 and $2"; fail=1; }
+  done
+  for block in gauges forces; do # summary.json is written with two-space indents
+    cmp -s <(sed -n "/^  \"$block\": {/,/^  }/p" "$1/summary.json") \
+           <(sed -n "/^  \"$block\": {/,/^  }/p" "$2/summary.json") \
+      || { echo "FAIL: summary.json's $block differ between $1 and $2"; fail=1; }
   done
   for f in "$1"/vtk/*.vtu; do
     cmp -s "$f" "$2/vtk/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs"; fail=1; }
@@ -32,6 +42,11 @@ grep -q amg_counters "$out/straight/checkpoints/$first" \
 cp -r "$out/straight" "$out/restarted"
 "$isph" run "$case_file" --out "$out/restarted" "${common[@]}" --restart "$out/restarted/checkpoints/$first" \
   || { echo "FAIL: restart run"; fail=1; }
+# The gauges' arrivals by depth: G2's before the checkpoint (the checkpoint must carry it), G1's
+# after it.
+arrivals=$(grep '"arrival_time_s"' "$out/straight/summary.json" | tr -d ' \n')
+[[ "$arrivals" =~ ^\"arrival_time_s\":0\.1[1-9][0-9]*,\"arrival_time_s\":0\.0[0-9]*,$ ]] \
+  || { echo "FAIL: want G1's arrival in (0.1, 0.2) s and G2's before 0.1 s, got $arrivals"; fail=1; }
 same "$out/straight" "$out/restarted" && echo "ok   restart from $first is bit-identical"
 # 2. SIGTERM: stop with exit 5 and a checkpoint, restart from latest, same result.
 "$isph" run "$case_file" --out "$out/signal" "${common[@]}" --set case.end_time=0.2 &

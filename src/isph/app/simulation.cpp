@@ -409,7 +409,20 @@ private:
         for (const auto& b : scheme_.bodies())
             removed.push_back(b.removed ? 1 : 0);
         c.put("bodies_removed", removed);
-        c.put("arrival", arrival_);
+        c.put("arrival", front_arrival_);
+        // The gauges' arrival by depth (format 4): arrival, previous sample time and depth per
+        // gauge, and the two flags (bit 0 history unknown, bit 1 missed).
+        std::vector<double> depth_state;
+        std::vector<std::uint8_t> depth_flags;
+        for (const auto& a : depth_arrival_)
+        {
+            depth_state.insert(depth_state.end(),
+                               {a.arrival_time, a.previous_time, a.previous_depth});
+            depth_flags.push_back(
+                static_cast<std::uint8_t>((a.history_unknown ? 1 : 0) | (a.missed ? 2 : 0)));
+        }
+        c.put("gauge_depth_state", depth_state);
+        c.put("gauge_depth_flags", depth_flags);
         c.put("force_times", force_times_);
         std::vector<double> flat;
         for (const auto& row : force_values_)
@@ -527,7 +540,29 @@ private:
             scheme_.bodies()[b].removed = removed[b] != 0;
             setup_.bodies[b].removed = removed[b] != 0;
         }
-        arrival_ = c.get<Real>("arrival");
+        front_arrival_ = c.get<Real>("arrival");
+        if (front_arrival_.size() != config_.gauges.size())
+            throw InputError(path, 0, "", "the checkpoint's gauge arrivals are malformed");
+        depth_arrival_.assign(config_.gauges.size(), measure::DepthArrival{});
+        if (c.has("gauge_depth_state"))
+        {
+            const auto state = c.get<double>("gauge_depth_state");
+            const auto flags = c.get<std::uint8_t>("gauge_depth_flags");
+            if (state.size() != 3 * depth_arrival_.size() || flags.size() != depth_arrival_.size())
+                throw InputError(path, 0, "", "the checkpoint's gauge depth state is malformed");
+            for (size_t g = 0; g < depth_arrival_.size(); ++g)
+            {
+                auto& a = depth_arrival_[g];
+                a.arrival_time = state[3 * g];
+                a.previous_time = state[3 * g + 1];
+                a.previous_depth = state[3 * g + 2];
+                a.history_unknown = (flags[g] & 1) != 0;
+                a.missed = (flags[g] & 2) != 0;
+            }
+        }
+        else // format 2 and 3: the samples before the checkpoint are unknown
+            for (auto& a : depth_arrival_)
+                a.history_unknown = true;
         force_times_ = c.get<double>("force_times");
         const auto flat = c.get<double>("force_values");
         const auto row = static_cast<size_t>(c.get_value<std::uint64_t>("force_row_size"));
@@ -649,7 +684,10 @@ private:
                                      "nan = dry probe (fluid support below 0.25)"},
             probe_cols, at(2));
         if (!resume)
-            arrival_.assign(config_.gauges.size(), nan_value);
+        {
+            front_arrival_.assign(config_.gauges.size(), nan_value);
+            depth_arrival_.assign(config_.gauges.size(), measure::DepthArrival{});
+        }
     }
 
     void flush_series()
@@ -685,22 +723,27 @@ private:
                       volume, vmax, front, static_cast<double>(surface),
                       static_cast<double>(ps.n_fluid), pe});
         final_front_ = front;
-        // Gauges: level, and arrival of the front (linear interpolation between samples).
+        // Gauges: level; arrival by the water depth on the gauge's line (level above the bed)
+        // and arrival of the front at the gauge's x (both interpolated between samples).
         std::vector<double> gauge_row{t};
+        update_gauge_beds();
         for (size_t g = 0; g < config_.gauges.size(); ++g)
         {
             const auto& spec = config_.gauges[g];
-            gauge_row.push_back(measure::gauge_level<Dim>(
+            const Real level = measure::gauge_level<Dim>(
                 ps, measure_grid_, scheme_.kernel(), spec.x, spec.y, setup_.domain_lo[Dim - 1],
-                setup_.domain_hi[Dim - 1], config_.spacing));
-            if (std::isnan(arrival_[g]) && !std::isnan(front) && front >= spec.x)
+                setup_.domain_hi[Dim - 1], config_.spacing);
+            gauge_row.push_back(level);
+            depth_arrival_[g].sample(t, measure::gauge_depth(level, gauge_bed_[g]),
+                                     spec.arrival_depth);
+            if (std::isnan(front_arrival_[g]) && !std::isnan(front) && front >= spec.x)
             {
                 Real ta = t;
                 if (!std::isnan(previous_front_) && front > previous_front_ &&
                     previous_front_ < spec.x)
                     ta = previous_time_ + (t - previous_time_) * (spec.x - previous_front_) /
                                               (front - previous_front_);
-                arrival_[g] = ta - config_.start_time;
+                front_arrival_[g] = ta - config_.start_time;
             }
         }
         gauges_->row(gauge_row);
@@ -736,6 +779,27 @@ private:
         }
         force_values_.push_back(values);
         leaks_ = std::max(leaks_, count_particles_inside_walls<Dim>(setup_, ps));
+    }
+
+    /// The bed under each gauge (bed_elevation), found again when a wall has been removed.
+    void update_gauge_beds()
+    {
+        std::vector<std::uint8_t> removed;
+        for (const auto& b : setup_.bodies)
+            removed.push_back(b.removed ? 1 : 0);
+        if (gauge_bed_.size() == config_.gauges.size() && removed == gauge_bed_removed_)
+            return;
+        gauge_bed_.clear();
+        for (const auto& g : config_.gauges)
+            gauge_bed_.push_back(
+                bed_elevation<Dim>(setup_, config_, g.x, g.y, 1e-9 * config_.spacing));
+        gauge_bed_removed_ = std::move(removed);
+    }
+
+    /// s from start_time of gauge g's arrival by depth; NaN: not (or not known to have) arrived.
+    Real depth_arrival_time(size_t g) const
+    {
+        return depth_arrival_[g].arrival_time - config_.start_time;
     }
 
     /// forces.csv: time_s, then per measured body the raw total components and moment, the
@@ -1195,16 +1259,22 @@ private:
             nlohmann::json e;
             e["x_m"] = config_.gauges[g].x;
             e["distance_from_front_origin_m"] = distance;
-            if (std::isnan(arrival_[g]))
+            e["arrival_depth_m"] = config_.gauges[g].arrival_depth;
+            const auto put = [&](const std::string& prefix, Real arrival)
             {
-                e["arrival_time_s"] = nullptr;
-                e["mean_front_speed_m_s"] = nullptr;
-            }
-            else
-            {
-                e["arrival_time_s"] = arrival_[g];
-                e["mean_front_speed_m_s"] = arrival_[g] > 0 ? distance / arrival_[g] : 0.0;
-            }
+                if (std::isnan(arrival))
+                {
+                    e[prefix + "arrival_time_s"] = nullptr;
+                    e[prefix + "mean_front_speed_m_s"] = nullptr;
+                }
+                else
+                {
+                    e[prefix + "arrival_time_s"] = arrival;
+                    e[prefix + "mean_front_speed_m_s"] = arrival > 0 ? distance / arrival : 0.0;
+                }
+            };
+            put("", depth_arrival_time(g));
+            put("front_", front_arrival_[g]);
             gauges[config_.gauges[g].name] = e;
         }
         j["gauges"] = gauges;
@@ -1226,8 +1296,9 @@ private:
         // / 2), C_L = F_z / (rho U^2 A_z / 2), U = mean front speed of the first gauge, A_x, A_z
         // the body's projected areas normal to x and z (2D: per metre of width).
         const std::string lp = fmt::format("lp{:g}", config_.filter_cutoff_hz);
-        const Real speed = (!config_.gauges.empty() && !std::isnan(arrival_[0]) && arrival_[0] > 0)
-                               ? (config_.gauges[0].x - setup_.front_origin_x) / arrival_[0]
+        const Real arrival_0 = config_.gauges.empty() ? nan_value : depth_arrival_time(0);
+        const Real speed = (!std::isnan(arrival_0) && arrival_0 > 0)
+                               ? (config_.gauges[0].x - setup_.front_origin_x) / arrival_0
                                : nan_value;
         for (size_t b = 0; b < setup_.bodies.size(); ++b)
         {
@@ -1334,7 +1405,10 @@ private:
     long steps_ = 0;
     Real next_series_ = 0, next_vtk_ = 0, next_checkpoint_ = 0;
     std::chrono::steady_clock::time_point last_checkpoint_wall_;
-    std::vector<Real> arrival_;
+    std::vector<Real> front_arrival_; ///< s from start_time, the front reaching each gauge's x
+    std::vector<measure::DepthArrival> depth_arrival_; ///< each gauge's arrival by depth
+    std::vector<Real> gauge_bed_;                      ///< m, the bed under each gauge
+    std::vector<std::uint8_t> gauge_bed_removed_;      ///< the walls' removal when it was found
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
     std::vector<double> force_times_;
     std::vector<std::vector<double>> force_values_;

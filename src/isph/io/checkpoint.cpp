@@ -133,9 +133,10 @@ Checkpoint Checkpoint::read(const std::string& path)
         c.header.version > checkpoint_format_version)
         throw InputError(path, 0, "",
                          fmt::format("checkpoint format version {} cannot be read by this isph, "
-                                     "which reads version {} (and version {})",
+                                     "which reads version {} (and versions {} to {})",
                                      c.header.version, checkpoint_format_version,
-                                     oldest_readable_checkpoint_version));
+                                     oldest_readable_checkpoint_version,
+                                     checkpoint_format_version - 1));
     c.header.dimensions = r.take<std::uint32_t>();
     c.header.step = r.take<std::int64_t>();
     c.header.time = r.take<double>();

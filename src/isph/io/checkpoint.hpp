@@ -18,13 +18,15 @@ namespace isph::io
 {
 
 /// Current checkpoint format version; a file of another version is refused by name, except
-/// the previous one (oldest_readable_checkpoint_version), whose blobs are a subset.
+/// the older ones from oldest_readable_checkpoint_version on, whose blobs are a subset.
 /// 1: first format. 2: the case hash in the header covers [checks] and
 /// output.checkpoint_keep (a version-1 file would otherwise be refused as "case differs").
 /// 3: may hold the kept AMG hierarchy (blobs amg_*), so a checkpoint no longer waits for a step
 /// that builds it afresh; a version-3 file is refused by the binaries that wrote version 2,
 /// which would ignore the hierarchy and continue with other bits.
-inline constexpr std::uint32_t checkpoint_format_version = 3;
+/// 4: the gauges' arrival by depth (blobs gauge_depth_*); versions 2 and 3 read with it
+/// unknown.
+inline constexpr std::uint32_t checkpoint_format_version = 4;
 inline constexpr std::uint32_t oldest_readable_checkpoint_version = 2;
 
 /// Header fields of a checkpoint.

@@ -98,12 +98,14 @@ TEST(Checkpoint, RefusesBrokenFiles)
     std::filesystem::remove(path);
 }
 
-// Version 2 (before the kept AMG hierarchy could be stored) is still read: its blobs are a
-// subset of version 3's. Version 1 and versions above the current one are refused.
-TEST(Checkpoint, ReadsThePreviousVersionAndRefusesOlderOrNewer)
+// Versions 2 (before the kept AMG hierarchy could be stored) and 3 (before the gauges' depth
+// arrival and the collision / guard load parts) are still read: their blobs are subsets of
+// version 4's. Version 1 and versions above the current one are refused.
+TEST(Checkpoint, ReadsThePreviousVersionsAndRefusesOlderOrNewer)
 {
+    ASSERT_EQ(isph::io::checkpoint_format_version, 4u);
     const auto path = temp_path("versions.bin");
-    for (const std::uint32_t version : {2u, 3u})
+    for (const std::uint32_t version : {2u, 3u, 4u})
     {
         auto c = sample();
         c.header.version = version;
