@@ -566,10 +566,29 @@ private:
         force_times_ = c.get<double>("force_times");
         const auto flat = c.get<double>("force_values");
         const auto row = static_cast<size_t>(c.get_value<std::uint64_t>("force_row_size"));
+        // Rows of format 2 and 3 lack the collision and guard parts: they read as NaN.
+        const size_t bodies = measured_bodies(), per_body = force_values_per_body();
+        const size_t old_per_body = static_cast<size_t>(3 * Dim + 1);
+        if (row != 0 && row != bodies * per_body && row != bodies * old_per_body)
+            throw InputError(path, 0, "", "the checkpoint's force history is malformed");
         force_values_.clear();
         for (size_t r = 0; row > 0 && r < force_times_.size(); ++r)
-            force_values_.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(r * row),
-                                       flat.begin() + static_cast<std::ptrdiff_t>((r + 1) * row));
+        {
+            const auto begin = flat.begin() + static_cast<std::ptrdiff_t>(r * row);
+            if (row == bodies * per_body)
+            {
+                force_values_.emplace_back(begin, begin + static_cast<std::ptrdiff_t>(row));
+                continue;
+            }
+            std::vector<double> values;
+            for (size_t b = 0; b < bodies; ++b)
+            {
+                const auto part = begin + static_cast<std::ptrdiff_t>(b * old_per_body);
+                values.insert(values.end(), part, part + static_cast<std::ptrdiff_t>(old_per_body));
+                values.insert(values.end(), per_body - old_per_body, nan_value);
+            }
+            force_values_.push_back(std::move(values));
+        }
         frame_times_ = c.get<double>("frame_times");
         const auto sc = c.get<double>("scalars");
         max_speed_ = sc[0];
@@ -776,6 +795,10 @@ private:
                 values.push_back(load.pressure_force[d]);
             for (int d = 0; d < Dim; ++d)
                 values.push_back(load.viscous_force[d]);
+            for (int d = 0; d < Dim; ++d)
+                values.push_back(load.collision_force[d]);
+            for (int d = 0; d < Dim; ++d)
+                values.push_back(load.guard_force[d]);
         }
         force_values_.push_back(values);
         leaks_ = std::max(leaks_, count_particles_inside_walls<Dim>(setup_, ps));
@@ -802,8 +825,20 @@ private:
         return depth_arrival_[g].arrival_time - config_.start_time;
     }
 
+    size_t measured_bodies() const
+    {
+        size_t n = 0;
+        for (const auto& b : setup_.bodies)
+            n += b.measure_force ? 1 : 0;
+        return n;
+    }
+    /// A row of force_values_ holds per measured body: the total force and moment, then the
+    /// pressure, viscous, collision and guard forces.
+    static constexpr size_t force_values_per_body() { return static_cast<size_t>(5 * Dim + 1); }
+
     /// forces.csv: time_s, then per measured body the raw total components and moment, the
-    /// low-pass filtered ones, and the pressure / viscous split. Rewritten atomically.
+    /// low-pass filtered ones, and the pressure / viscous split; after every body's columns,
+    /// per body the collision / guard split. Rewritten atomically.
     void write_forces()
     {
         std::vector<std::string> comp_names = Dim == 2 ? std::vector<std::string>{"fx", "fz"}
@@ -818,7 +853,7 @@ private:
                 bodies.push_back(b.name);
         if (bodies.empty())
             return;
-        const size_t per_body = static_cast<size_t>(3 * Dim + 1);
+        const size_t per_body = force_values_per_body();
         for (const auto& name : bodies)
         {
             for (const auto& c : comp_names)
@@ -831,6 +866,13 @@ private:
                 header.push_back(name + "_" + c + "_pressure_" + fu);
             for (const auto& c : comp_names)
                 header.push_back(name + "_" + c + "_viscous_" + fu);
+        }
+        for (const auto& name : bodies)
+        {
+            for (const auto& c : comp_names)
+                header.push_back(name + "_" + c + "_collision_" + fu);
+            for (const auto& c : comp_names)
+                header.push_back(name + "_" + c + "_guard_" + fu);
         }
         const size_t n = force_times_.size();
         // Filtered columns: resample onto the uniform series grid, filter forward and
@@ -868,9 +910,11 @@ private:
         }
         std::string text = fmt::format(
             "# fluid force on each body with measure_force = true{}\n"
-            "# raw: pressure + viscous; pressure: {}; viscous: minus the wall "
-            "terms that act on the fluid; my: moment about the y axis through the body's "
-            "moment_point, r_z F_x - r_x F_z\n"
+            "# raw: pressure + viscous + collision + guard; pressure: {}; viscous: minus the wall "
+            "terms that act on the fluid; collision: the fluid-wall collision impulses over dt; "
+            "guard: the momentum the wall guard takes from fluid particles held off the wall, "
+            "over dt; my: moment about the y axis through the body's moment_point, r_z F_x - r_x "
+            "F_z\n"
             "# {}: zero-phase Butterworth low-pass, cut-off {:g} Hz, order {} applied forward "
             "and backward (effective order {}), on the series resampled at {:g} Hz\n",
             Dim == 2 ? " (2D: per metre of width)" : "",
@@ -896,6 +940,12 @@ private:
                         filtered[b * static_cast<size_t>(Dim + 1) + static_cast<size_t>(c)][r]);
                 for (int c = 0; c < 2 * Dim; ++c)
                     append_field(text, v[Dim + 1 + c]);
+            }
+            for (size_t b = 0; b < bodies.size(); ++b)
+            {
+                const double* v = force_values_[r].data() + b * per_body;
+                for (int c = 0; c < 2 * Dim; ++c)
+                    append_field(text, v[3 * Dim + 1 + c]);
             }
             text += "\n";
         }

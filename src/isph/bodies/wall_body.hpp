@@ -30,16 +30,30 @@ template <int Dim> struct WallBody
     const geometry::Shape<Dim>* obstacle_shape = nullptr;
 };
 
-/// Fluid load on a body at one step. In 2D per metre of width (N/m, N m/m).
+/// Fluid load on a body at one step, in four parts (docs/theory.md, "Fluid force on a body").
+/// In 2D per metre of width (N/m, N m/m). Moments about the y axis through moment_point,
+/// r_z F_x - r_x F_z.
 template <int Dim> struct BodyLoad
 {
-    Vec<Dim> pressure_force = Vec<Dim>::Zero(); ///< N
-    Vec<Dim> viscous_force = Vec<Dim>::Zero();  ///< N
-    Real pressure_moment_y = 0; ///< N m, about the y axis through moment_point: r_z F_x - r_x F_z
-    Real viscous_moment_y = 0;  ///< N m
+    Vec<Dim> pressure_force = Vec<Dim>::Zero(); ///< N, by [measure] force_method
+    Vec<Dim> viscous_force = Vec<Dim>::Zero();  ///< N, minus the wall viscous terms on the fluid
+    /// N, the fluid-wall collision impulses over dt (IsphScheme::collide_particles)
+    Vec<Dim> collision_force = Vec<Dim>::Zero();
+    /// N, the momentum the wall guard removes from fluid particles over dt (move_particles)
+    Vec<Dim> guard_force = Vec<Dim>::Zero();
+    Real pressure_moment_y = 0;  ///< N m
+    Real viscous_moment_y = 0;   ///< N m
+    Real collision_moment_y = 0; ///< N m
+    Real guard_moment_y = 0;     ///< N m
 
-    Vec<Dim> force() const { return pressure_force + viscous_force; }
-    Real moment_y() const { return pressure_moment_y + viscous_moment_y; }
+    Vec<Dim> force() const
+    {
+        return pressure_force + viscous_force + collision_force + guard_force;
+    }
+    Real moment_y() const
+    {
+        return pressure_moment_y + viscous_moment_y + collision_moment_y + guard_moment_y;
+    }
 };
 
 /// y component of r x F (2D vectors are [x, z]): r_z F_x - r_x F_z.

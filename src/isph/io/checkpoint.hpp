@@ -24,8 +24,8 @@ namespace isph::io
 /// 3: may hold the kept AMG hierarchy (blobs amg_*), so a checkpoint no longer waits for a step
 /// that builds it afresh; a version-3 file is refused by the binaries that wrote version 2,
 /// which would ignore the hierarchy and continue with other bits.
-/// 4: the gauges' arrival by depth (blobs gauge_depth_*); versions 2 and 3 read with it
-/// unknown.
+/// 4: the gauges' arrival by depth (blobs gauge_depth_*) and force rows with the collision and
+/// guard parts; versions 2 and 3 read with those parts unknown.
 inline constexpr std::uint32_t checkpoint_format_version = 4;
 inline constexpr std::uint32_t oldest_readable_checkpoint_version = 2;
 

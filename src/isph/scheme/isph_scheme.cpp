@@ -1125,7 +1125,7 @@ template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSe
     if (wall_pairs == 0)
         return;
     // The walls' share: the impulse -m_i du_i of each fluid-wall collision, as a force over dt,
-    // in the pressure part of the body load (it replaces the pressure repulsion of the wall).
+    // the collision part of the body load; summed serially in pair order.
     for_each_fluid_wall_pair(
         ps,
         [&](Index i, Index j, const Vec<Dim>& r_ij, const Vec<Dim>&)
@@ -1141,8 +1141,8 @@ template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSe
             if (approach >= 0)
                 return;
             const Vec<Dim> force = ps.mass[us(i)] * approach * e / dt; // = -m_i du_i / dt
-            loads_[b].pressure_force += force;
-            loads_[b].pressure_moment_y +=
+            loads_[b].collision_force += force;
+            loads_[b].collision_moment_y +=
                 bodies::moment_about_y<Dim>(ps.position[us(j)] - bodies_[b].moment_point, force);
         });
 }
@@ -1153,53 +1153,79 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
     const Index nf = ps.n_fluid;
     const Real min_gap = parameters_.wall_min_distance * parameters_.dp;
     Index corrected = 0;
-#pragma omp parallel for schedule(static) reduction(+ : corrected)
-    for (Index i = 0; i < nf; ++i)
+    // Each guard correction that removes velocity, (particle, wall particle, du), in a list per
+    // thread: a static schedule gives every thread one ascending block of particles in thread
+    // order, so the lists joined in thread order are in particle order whatever the thread
+    // count (memory only for the few corrected particles, none per particle).
+    guard_exchanges_.resize(us(omp_get_max_threads()));
+    for (auto& exchanges : guard_exchanges_) // also those of threads this team may lack
+        exchanges.clear();
+#pragma omp parallel reduction(+ : corrected)
     {
-        Vec<Dim>& x = ps.position[us(i)];
-        const Vec<Dim> x_before = x;
-        x += dt * ps.velocity[us(i)];
-        // Wall guard (docs/theory.md): the pressure keeps fluid off the walls, except where
-        // particles carry the Dirichlet p = 0 (thin jets, spray), which nothing would stop.
-        // A particle may not move closer than min_gap to the surface of its nearest wall
-        // particle, nor, if it already was closer, any closer than it was; if it would, it is
-        // held at that gap and loses its velocity into the wall (relative to the wall). It is
-        // never pushed away: a particle that starts within min_gap (a lattice cut by a slanted
-        // or off-lattice face) stays where the set-up put it.
-        const Index nearest = nearest_wall_particle(ps, fluid_neighbors_, i, x, parameters_.dp);
-        if (nearest < 0)
-            continue;
-        const auto k = us(nearest);
-        Vec<Dim> n = ps.wall_normal[k];
-        Real gap = gap_to_wall_surface(ps, k, x);
-        Real gap_before = gap_to_wall_surface(ps, k, x_before);
-        // An obstacle's exact shape where known: a wall particle carries one face's plane, and
-        // at a convex corner or edge (the girder's deck edges, the ends of a 3D girder) no wall
-        // particle may carry the face a fluid particle is really next to.
-        if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
+        auto& exchanges = guard_exchanges_[us(omp_get_thread_num())];
+#pragma omp for schedule(static)
+        for (Index i = 0; i < nf; ++i)
         {
-            const auto s = shape->closest(x);
-            const Vec<Dim> away = x - s.point;
-            const Real len = away.norm();
-            if (len > 1e-9 * parameters_.dp)
+            Vec<Dim>& x = ps.position[us(i)];
+            const Vec<Dim> x_before = x;
+            x += dt * ps.velocity[us(i)];
+            // Wall guard (docs/theory.md): the pressure keeps fluid off the walls, except where
+            // particles carry the Dirichlet p = 0 (thin jets, spray), which nothing would stop.
+            // A particle may not move closer than min_gap to the surface of its nearest wall
+            // particle, nor, if it already was closer, any closer than it was; if it would, it is
+            // held at that gap and loses its velocity into the wall (relative to the wall). It is
+            // never pushed away: a particle that starts within min_gap (a lattice cut by a slanted
+            // or off-lattice face) stays where the set-up put it.
+            const Index nearest = nearest_wall_particle(ps, fluid_neighbors_, i, x, parameters_.dp);
+            if (nearest < 0)
+                continue;
+            const auto k = us(nearest);
+            Vec<Dim> n = ps.wall_normal[k];
+            Real gap = gap_to_wall_surface(ps, k, x);
+            Real gap_before = gap_to_wall_surface(ps, k, x_before);
+            // An obstacle's exact shape where known: a wall particle carries one face's plane, and
+            // at a convex corner or edge (the girder's deck edges, the ends of a 3D girder) no wall
+            // particle may carry the face a fluid particle is really next to.
+            if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
             {
-                gap = s.signed_distance;
-                n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
-                gap_before = shape->closest(x_before).signed_distance;
+                const auto s = shape->closest(x);
+                const Vec<Dim> away = x - s.point;
+                const Real len = away.norm();
+                if (len > 1e-9 * parameters_.dp)
+                {
+                    gap = s.signed_distance;
+                    n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
+                    gap_before = shape->closest(x_before).signed_distance;
+                }
             }
-        }
-        const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
-        if (gap < floor)
-        {
-            x += (floor - gap) * n;
-            const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
-            const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
-            if (un < 0)
-                ps.velocity[us(i)] -= un * n;
-            ++corrected;
+            const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
+            if (gap < floor)
+            {
+                x += (floor - gap) * n;
+                const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
+                const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
+                if (un < 0)
+                {
+                    ps.velocity[us(i)] -= un * n;
+                    exchanges.push_back({i, nearest, -un * n});
+                }
+                ++corrected;
+            }
         }
     }
     wall_guard_count_ = corrected;
+    // The guard's momentum exchange with the wall: -m_i du_i / dt on the body of the wall the
+    // particle was held off (only the velocity change; moving the particle exchanges no
+    // momentum). Moments about the wall particle's position, as for the collision part.
+    for (const auto& exchanges : guard_exchanges_)
+        for (const auto& e : exchanges)
+        {
+            const auto b = us(ps.wall_group[us(e.wall)]);
+            const Vec<Dim> force = -ps.mass[us(e.fluid)] * e.du / dt;
+            loads_[b].guard_force += force;
+            loads_[b].guard_moment_y += bodies::moment_about_y<Dim>(
+                ps.position[us(nf + e.wall)] - bodies_[b].moment_point, force);
+        }
     // Walls translate rigidly with their body's velocity (fixed walls: zero).
     for (Index k = 0; k < ps.n_wall; ++k)
     {

@@ -290,6 +290,15 @@ private:
     Index wall_guard_count_ = 0;
     Index collision_count_ = 0;
     std::vector<Vec<Dim>> collision_du_; ///< per fluid particle, this step's collision change
+    /// A wall-guard correction that removed velocity: fluid particle, wall particle (from 0),
+    /// the velocity change du of the fluid particle.
+    struct GuardExchange
+    {
+        Index fluid = 0;
+        Index wall = 0;
+        Vec<Dim> du = Vec<Dim>::Zero();
+    };
+    std::vector<std::vector<GuardExchange>> guard_exchanges_; ///< per thread, this step's
     Index unanchored_count_ = 0;
     Real max_shift_ = 0;
     std::vector<Index> unknown_;              ///< particle -> PPE unknown, -1 if p is known

@@ -1,6 +1,7 @@
 // The collision step (docs/theory.md, "Particle collision"): approaching pairs closer than
 // collision_distance * dp lose their approach velocity along the line of centres, momentum is
-// conserved, separating or distant pairs are untouched, a wall collision is a load on the body.
+// conserved, separating or distant pairs are untouched, a wall collision is a load on the body
+// (its collision part). The wall guard's velocity change is a load too (its guard part).
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
@@ -131,8 +132,45 @@ TEST(Collision, WallCollisionStopsTheApproachAndLoadsTheWall)
     // the vertical approach is removed, the slip along the bed stays.
     EXPECT_NEAR(u[1], 0.0, 1e-12);
     EXPECT_NEAR(u[0], 0.2, 1e-12);
-    // Load on the tank: the impulse m * 1 m/s over dt, downwards (2D: per metre of width).
+    // Load on the tank: the impulse m * 1 m/s over dt, downwards (2D: per metre of width), in
+    // the collision part alone.
     const auto& load = f.scheme.loads().at(0);
-    EXPECT_NEAR(load.pressure_force[1], -m * 1.0 / 0.001, 1e-9 * m / 0.001);
-    EXPECT_NEAR(load.pressure_force[0], 0.0, 1e-9 * m / 0.001);
+    EXPECT_NEAR(load.collision_force[1], -m * 1.0 / 0.001, 1e-9 * m / 0.001);
+    EXPECT_NEAR(load.collision_force[0], 0.0, 1e-9 * m / 0.001);
+    EXPECT_EQ(load.pressure_force, Vec<2>::Zero());
+    EXPECT_EQ(load.guard_force, Vec<2>::Zero());
+    EXPECT_EQ(load.force(), load.collision_force);
+    EXPECT_EQ(load.moment_y(), load.collision_moment_y);
+    EXPECT_NE(load.collision_moment_y, 0.0);
+}
+
+TEST(Collision, WallGuardHoldsAParticleOffTheBedAndLoadsTheWall)
+{
+    Fixture f;
+    auto& ps = f.setup.ps;
+    f.scheme.update_neighbors(ps);
+    // A bed-row particle (0.5 dp above the bed surface) moving down at 8 m/s would cross the
+    // bed in dt = 1 ms; the guard holds it at 0.25 dp and removes its downward velocity. A
+    // second one moving up is left alone.
+    const Index i = f.nearest(Vec<2>(0.105, 0.005)), other = f.nearest(Vec<2>(0.145, 0.005));
+    const std::size_t u = static_cast<std::size_t>(i);
+    ps.velocity[u] = Vec<2>(0.3, -8.0);
+    ps.velocity[static_cast<std::size_t>(other)] = Vec<2>(0.0, 1.0);
+    const Vec<2> before = ps.velocity[u];
+    const Real m = ps.mass[u], dt = 0.001;
+    f.scheme.move_particles(ps, dt);
+    EXPECT_NEAR(ps.position[u][1], 0.25 * 0.01, 1e-15);
+    EXPECT_EQ(ps.velocity[u], Vec<2>(0.3, 0.0));
+    // The momentum the fluid particle lost, -m du / dt, is the tank's guard load; the particle's
+    // move is no momentum exchange. Moment about the tank's centroid (0.1, 0.15) from the wall
+    // particle below, (0.105, -0.005): my = r_z F_x - r_x F_z.
+    const auto& load = f.scheme.loads().at(0);
+    const Vec<2> expected = -m * (ps.velocity[u] - before) / dt;
+    EXPECT_NEAR(load.guard_force[0], 0.0, 1e-12 * m / dt);
+    EXPECT_NEAR(load.guard_force[1], expected[1], 1e-12 * m * 8.0 / dt);
+    EXPECT_LT(load.guard_force[1], 0.0); // pushed down onto the bed
+    EXPECT_NEAR(load.guard_moment_y, -(0.105 - 0.1) * expected[1], 1e-12 * m * 8.0 / dt);
+    EXPECT_EQ(load.collision_force, Vec<2>::Zero());
+    EXPECT_EQ(load.force(), load.guard_force);
+    EXPECT_EQ(load.moment_y(), load.guard_moment_y);
 }
