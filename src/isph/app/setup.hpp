@@ -34,8 +34,8 @@ template <int Dim> struct Setup
 /// Throws InputError naming the file, line and key for geometry errors.
 template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config);
 
-/// Bed elevation under a gauge: the lowest z of the vertical line through x (3D: and y) above
-/// which the line runs on the fluid side of every wall not removed (above an open-top
+/// Bed elevation under a gauge: where the vertical line through x (3D: and y), followed up
+/// from domain_lo, first enters the fluid side of every wall not removed (above an open-top
 /// container counts as its fluid side), from the walls' exact shapes; NaN when the line is
 /// solid up to domain_hi. Exact at horizontal faces, within `tol` (> 0) at slanted ones.
 template <int Dim>

@@ -1,6 +1,7 @@
 // app::bed_elevation, the bed under a gauge (the lowest point of its vertical line on the fluid
-// side of every wall): a tank's floor, a step standing on it, a slanted ramp, a gate before and
-// after its removal, and a 3D open-top flume whose obstacle spans only part of the width.
+// side of every wall): a tank's floor, a step standing on it, a girder above it, a slanted ramp,
+// a gate before and after its removal, and a 3D open-top flume whose obstacle spans only part
+// of the width.
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 
@@ -42,6 +43,10 @@ name = "gate"
 box = { min = [0.4, 0.0], max = [0.42, 0.6] }
 side = "outside"
 remove_at = 0.05
+[[wall]]
+name = "girder"
+box = { min = [0.6, 0.2], max = [0.7, 0.25] }
+side = "outside"
 )";
 
 // Tolerance of the search: the step up ends when the point lies at most this deep in a solid.
@@ -57,6 +62,8 @@ TEST(BedElevation, FloorStepRampAndGate)
     // z_lo + (0 - z_lo).
     EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.6, 0, tol), 0.0, 1e-15);
     EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.9, 0, tol), 0.05, 1e-15);
+    // An obstacle clear of the floor (a girder) leaves the floor as the bed.
+    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.65, 0, tol), 0.0, 1e-15);
     // The ramp's top face z = 0.25 (x - 1.1): steps of the distance to a 14-degree face close
     // the gap geometrically, to within tol / cos(14 deg).
     EXPECT_NEAR(app::bed_elevation<2>(setup, config, 1.3, 0, tol), 0.05, 1e-11);
