@@ -414,7 +414,20 @@ private:
         for (const auto& b : scheme_.bodies())
             removed.push_back(b.removed ? 1 : 0);
         c.put("bodies_removed", removed);
-        c.put("arrival", arrival_);
+        c.put("arrival", front_arrival_);
+        // The gauges' arrival by depth (format 4): arrival, previous sample time and depth per
+        // gauge, and the two flags (bit 0 history unknown, bit 1 missed).
+        std::vector<double> depth_state;
+        std::vector<std::uint8_t> depth_flags;
+        for (const auto& a : depth_arrival_)
+        {
+            depth_state.insert(depth_state.end(),
+                               {a.arrival_time, a.previous_time, a.previous_depth});
+            depth_flags.push_back(
+                static_cast<std::uint8_t>((a.history_unknown ? 1 : 0) | (a.missed ? 2 : 0)));
+        }
+        c.put("gauge_depth_state", depth_state);
+        c.put("gauge_depth_flags", depth_flags);
         c.put("force_times", force_times_);
         std::vector<double> flat;
         for (const auto& row : force_values_)
@@ -533,14 +546,55 @@ private:
             scheme_.bodies()[b].removed = removed[b] != 0;
             setup_.bodies[b].removed = removed[b] != 0;
         }
-        arrival_ = c.get<Real>("arrival");
+        front_arrival_ = c.get<Real>("arrival");
+        if (front_arrival_.size() != config_.gauges.size())
+            throw InputError(path, 0, "", "the checkpoint's gauge arrivals are malformed");
+        depth_arrival_.assign(config_.gauges.size(), measure::DepthArrival{});
+        if (c.has("gauge_depth_state"))
+        {
+            const auto state = c.get<double>("gauge_depth_state");
+            const auto flags = c.get<std::uint8_t>("gauge_depth_flags");
+            if (state.size() != 3 * depth_arrival_.size() || flags.size() != depth_arrival_.size())
+                throw InputError(path, 0, "", "the checkpoint's gauge depth state is malformed");
+            for (size_t g = 0; g < depth_arrival_.size(); ++g)
+            {
+                auto& a = depth_arrival_[g];
+                a.arrival_time = state[3 * g];
+                a.previous_time = state[3 * g + 1];
+                a.previous_depth = state[3 * g + 2];
+                a.history_unknown = (flags[g] & 1) != 0;
+                a.missed = (flags[g] & 2) != 0;
+            }
+        }
+        else // format 2 and 3: the samples before the checkpoint are unknown
+            for (auto& a : depth_arrival_)
+                a.history_unknown = true;
         force_times_ = c.get<double>("force_times");
         const auto flat = c.get<double>("force_values");
         const auto row = static_cast<size_t>(c.get_value<std::uint64_t>("force_row_size"));
+        // Rows of format 2 and 3 lack the collision and guard parts: they read as NaN.
+        const size_t bodies = measured_bodies(), per_body = force_values_per_body();
+        const size_t old_per_body = static_cast<size_t>(3 * Dim + 1);
+        if (row != 0 && row != bodies * per_body && row != bodies * old_per_body)
+            throw InputError(path, 0, "", "the checkpoint's force history is malformed");
         force_values_.clear();
         for (size_t r = 0; row > 0 && r < force_times_.size(); ++r)
-            force_values_.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(r * row),
-                                       flat.begin() + static_cast<std::ptrdiff_t>((r + 1) * row));
+        {
+            const auto begin = flat.begin() + static_cast<std::ptrdiff_t>(r * row);
+            if (row == bodies * per_body)
+            {
+                force_values_.emplace_back(begin, begin + static_cast<std::ptrdiff_t>(row));
+                continue;
+            }
+            std::vector<double> values;
+            for (size_t b = 0; b < bodies; ++b)
+            {
+                const auto part = begin + static_cast<std::ptrdiff_t>(b * old_per_body);
+                values.insert(values.end(), part, part + static_cast<std::ptrdiff_t>(old_per_body));
+                values.insert(values.end(), per_body - old_per_body, nan_value);
+            }
+            force_values_.push_back(std::move(values));
+        }
         frame_times_ = c.get<double>("frame_times");
         correction_energy_total_ =
             c.has("correction_energy") ? c.get_value<double>("correction_energy") : 0.0;
@@ -660,7 +714,10 @@ private:
                                      "nan = dry probe (fluid support below 0.25)"},
             probe_cols, at(2));
         if (!resume)
-            arrival_.assign(config_.gauges.size(), nan_value);
+        {
+            front_arrival_.assign(config_.gauges.size(), nan_value);
+            depth_arrival_.assign(config_.gauges.size(), measure::DepthArrival{});
+        }
     }
 
     void flush_series()
@@ -696,22 +753,27 @@ private:
                       volume, vmax, front, static_cast<double>(surface),
                       static_cast<double>(ps.n_fluid), pe, correction_energy_total_});
         final_front_ = front;
-        // Gauges: level, and arrival of the front (linear interpolation between samples).
+        // Gauges: level; arrival by the water depth on the gauge's line (level above the bed)
+        // and arrival of the front at the gauge's x (both interpolated between samples).
         std::vector<double> gauge_row{t};
+        update_gauge_beds();
         for (size_t g = 0; g < config_.gauges.size(); ++g)
         {
             const auto& spec = config_.gauges[g];
-            gauge_row.push_back(measure::gauge_level<Dim>(
+            const Real level = measure::gauge_level<Dim>(
                 ps, measure_grid_, scheme_.kernel(), spec.x, spec.y, setup_.domain_lo[Dim - 1],
-                setup_.domain_hi[Dim - 1], config_.spacing));
-            if (std::isnan(arrival_[g]) && !std::isnan(front) && front >= spec.x)
+                setup_.domain_hi[Dim - 1], config_.spacing);
+            gauge_row.push_back(level);
+            depth_arrival_[g].sample(t, measure::gauge_depth(level, gauge_bed_[g]),
+                                     spec.arrival_depth);
+            if (std::isnan(front_arrival_[g]) && !std::isnan(front) && front >= spec.x)
             {
                 Real ta = t;
                 if (!std::isnan(previous_front_) && front > previous_front_ &&
                     previous_front_ < spec.x)
                     ta = previous_time_ + (t - previous_time_) * (spec.x - previous_front_) /
                                               (front - previous_front_);
-                arrival_[g] = ta - config_.start_time;
+                front_arrival_[g] = ta - config_.start_time;
             }
         }
         gauges_->row(gauge_row);
@@ -744,13 +806,50 @@ private:
                 values.push_back(load.pressure_force[d]);
             for (int d = 0; d < Dim; ++d)
                 values.push_back(load.viscous_force[d]);
+            for (int d = 0; d < Dim; ++d)
+                values.push_back(load.collision_force[d]);
+            for (int d = 0; d < Dim; ++d)
+                values.push_back(load.guard_force[d]);
         }
         force_values_.push_back(values);
         leaks_ = std::max(leaks_, count_particles_inside_walls<Dim>(setup_, ps));
     }
 
+    /// The bed under each gauge (bed_elevation), found again when a wall has been removed.
+    void update_gauge_beds()
+    {
+        std::vector<std::uint8_t> removed;
+        for (const auto& b : setup_.bodies)
+            removed.push_back(b.removed ? 1 : 0);
+        if (gauge_bed_.size() == config_.gauges.size() && removed == gauge_bed_removed_)
+            return;
+        gauge_bed_.clear();
+        for (const auto& g : config_.gauges)
+            gauge_bed_.push_back(
+                bed_elevation<Dim>(setup_, config_, g.x, g.y, 1e-9 * config_.spacing));
+        gauge_bed_removed_ = std::move(removed);
+    }
+
+    /// s from start_time of gauge g's arrival by depth; NaN: not (or not known to have) arrived.
+    Real depth_arrival_time(size_t g) const
+    {
+        return depth_arrival_[g].arrival_time - config_.start_time;
+    }
+
+    size_t measured_bodies() const
+    {
+        size_t n = 0;
+        for (const auto& b : setup_.bodies)
+            n += b.measure_force ? 1 : 0;
+        return n;
+    }
+    /// A row of force_values_ holds per measured body: the total force and moment, then the
+    /// pressure, viscous, collision and guard forces.
+    static constexpr size_t force_values_per_body() { return static_cast<size_t>(5 * Dim + 1); }
+
     /// forces.csv: time_s, then per measured body the raw total components and moment, the
-    /// low-pass filtered ones, and the pressure / viscous split. Rewritten atomically.
+    /// low-pass filtered ones, and the pressure / viscous split; after every body's columns,
+    /// per body the collision / guard split. Rewritten atomically.
     void write_forces()
     {
         std::vector<std::string> comp_names = Dim == 2 ? std::vector<std::string>{"fx", "fz"}
@@ -765,7 +864,7 @@ private:
                 bodies.push_back(b.name);
         if (bodies.empty())
             return;
-        const size_t per_body = static_cast<size_t>(3 * Dim + 1);
+        const size_t per_body = force_values_per_body();
         for (const auto& name : bodies)
         {
             for (const auto& c : comp_names)
@@ -778,6 +877,13 @@ private:
                 header.push_back(name + "_" + c + "_pressure_" + fu);
             for (const auto& c : comp_names)
                 header.push_back(name + "_" + c + "_viscous_" + fu);
+        }
+        for (const auto& name : bodies)
+        {
+            for (const auto& c : comp_names)
+                header.push_back(name + "_" + c + "_collision_" + fu);
+            for (const auto& c : comp_names)
+                header.push_back(name + "_" + c + "_guard_" + fu);
         }
         const size_t n = force_times_.size();
         // Filtered columns: resample onto the uniform series grid, filter forward and
@@ -815,9 +921,11 @@ private:
         }
         std::string text = fmt::format(
             "# fluid force on each body with measure_force = true{}\n"
-            "# raw: pressure + viscous; pressure: {}; viscous: minus the wall "
-            "terms that act on the fluid; my: moment about the y axis through the body's "
-            "moment_point, r_z F_x - r_x F_z\n"
+            "# raw: pressure + viscous + collision + guard; pressure: {}; viscous: minus the wall "
+            "terms that act on the fluid; collision: the fluid-wall collision impulses over dt; "
+            "guard: the momentum the wall guard takes from fluid particles held off the wall, "
+            "over dt; my: moment about the y axis through the body's moment_point, r_z F_x - r_x "
+            "F_z\n"
             "# {}: zero-phase Butterworth low-pass, cut-off {:g} Hz, order {} applied forward "
             "and backward (effective order {}), on the series resampled at {:g} Hz\n",
             Dim == 2 ? " (2D: per metre of width)" : "",
@@ -843,6 +951,12 @@ private:
                         filtered[b * static_cast<size_t>(Dim + 1) + static_cast<size_t>(c)][r]);
                 for (int c = 0; c < 2 * Dim; ++c)
                     append_field(text, v[Dim + 1 + c]);
+            }
+            for (size_t b = 0; b < bodies.size(); ++b)
+            {
+                const double* v = force_values_[r].data() + b * per_body;
+                for (int c = 0; c < 2 * Dim; ++c)
+                    append_field(text, v[3 * Dim + 1 + c]);
             }
             text += "\n";
         }
@@ -1206,16 +1320,22 @@ private:
             nlohmann::json e;
             e["x_m"] = config_.gauges[g].x;
             e["distance_from_front_origin_m"] = distance;
-            if (std::isnan(arrival_[g]))
+            e["arrival_depth_m"] = config_.gauges[g].arrival_depth;
+            const auto put = [&](const std::string& prefix, Real arrival)
             {
-                e["arrival_time_s"] = nullptr;
-                e["mean_front_speed_m_s"] = nullptr;
-            }
-            else
-            {
-                e["arrival_time_s"] = arrival_[g];
-                e["mean_front_speed_m_s"] = arrival_[g] > 0 ? distance / arrival_[g] : 0.0;
-            }
+                if (std::isnan(arrival))
+                {
+                    e[prefix + "arrival_time_s"] = nullptr;
+                    e[prefix + "mean_front_speed_m_s"] = nullptr;
+                }
+                else
+                {
+                    e[prefix + "arrival_time_s"] = arrival;
+                    e[prefix + "mean_front_speed_m_s"] = arrival > 0 ? distance / arrival : 0.0;
+                }
+            };
+            put("", depth_arrival_time(g));
+            put("front_", front_arrival_[g]);
             gauges[config_.gauges[g].name] = e;
         }
         j["gauges"] = gauges;
@@ -1237,8 +1357,9 @@ private:
         // / 2), C_L = F_z / (rho U^2 A_z / 2), U = mean front speed of the first gauge, A_x, A_z
         // the body's projected areas normal to x and z (2D: per metre of width).
         const std::string lp = fmt::format("lp{:g}", config_.filter_cutoff_hz);
-        const Real speed = (!config_.gauges.empty() && !std::isnan(arrival_[0]) && arrival_[0] > 0)
-                               ? (config_.gauges[0].x - setup_.front_origin_x) / arrival_[0]
+        const Real arrival_0 = config_.gauges.empty() ? nan_value : depth_arrival_time(0);
+        const Real speed = (!std::isnan(arrival_0) && arrival_0 > 0)
+                               ? (config_.gauges[0].x - setup_.front_origin_x) / arrival_0
                                : nan_value;
         for (size_t b = 0; b < setup_.bodies.size(); ++b)
         {
@@ -1345,7 +1466,10 @@ private:
     long steps_ = 0;
     Real next_series_ = 0, next_vtk_ = 0, next_checkpoint_ = 0;
     std::chrono::steady_clock::time_point last_checkpoint_wall_;
-    std::vector<Real> arrival_;
+    std::vector<Real> front_arrival_; ///< s from start_time, the front reaching each gauge's x
+    std::vector<measure::DepthArrival> depth_arrival_; ///< each gauge's arrival by depth
+    std::vector<Real> gauge_bed_;                      ///< m, the bed under each gauge
+    std::vector<std::uint8_t> gauge_bed_removed_;      ///< the walls' removal when it was found
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
     /// J, sum of the steps' StepReport::correction_energy (series.csv correction_energy_J).
     double correction_energy_total_ = 0;
