@@ -6,7 +6,7 @@ file(GLOB_RECURSE ISPH_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_executable(isph_unit_tests ${ISPH_UNIT_TESTS})
 target_link_libraries(isph_unit_tests PRIVATE isph_lib GTest::gtest_main)
 target_compile_definitions(isph_unit_tests PRIVATE
-  ISPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ISPH_REFDATA_DIR="${CMAKE_SOURCE_DIR}/../shared/refdata")
+  ISPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ISPH_REFDATA_DIR="${CMAKE_SOURCE_DIR}/validation/data")
 gtest_discover_tests(isph_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Physics tests against analytic solutions and measured data (slower).
@@ -15,7 +15,7 @@ if(ISPH_PHYSICS_TESTS)
   add_executable(isph_physics_tests ${ISPH_PHYSICS_TESTS})
   target_link_libraries(isph_physics_tests PRIVATE isph_lib GTest::gtest_main)
   target_compile_definitions(isph_physics_tests PRIVATE
-    ISPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ISPH_REFDATA_DIR="${CMAKE_SOURCE_DIR}/../shared/refdata")
+    ISPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ISPH_REFDATA_DIR="${CMAKE_SOURCE_DIR}/validation/data")
   gtest_discover_tests(isph_physics_tests PROPERTIES LABELS physics TIMEOUT 1200 DISCOVERY_TIMEOUT 60)
 endif()
 

@@ -1,6 +1,7 @@
 // The body load's four parts in forces.csv (pressure, viscous, collision, wall guard) add up to
-// the raw total on a 2D dam break whose collapsing column meets the tank's walls, where both
-// collisions and guard corrections happen; with the collision step off its part is zero.
+// the raw total on a 2D dam break whose collapsing column meets the tank's walls, where, with
+// the collision step on, both collisions and guard corrections happen; with it off (the
+// default) its part is zero.
 #include "run_helpers.hpp"
 
 #include <gtest/gtest.h>
@@ -63,9 +64,14 @@ double largest(const std::vector<double>& v)
 
 TEST(BodyLoadParts, PartsAddUpToTheTotalAndCollisionsOffGiveNoCollisionPart)
 {
-    const std::vector<std::string> common = {"case.end_time=0.2", "output.vtk_interval=0",
+    // The collision step is off by default; on, at 0.8 dp, it also presses particles onto the
+    // walls where the guard holds them.
+    const std::vector<std::string> common = {"case.end_time=0.6", "output.vtk_interval=0",
                                              "wall.tank.measure_force=true"};
-    const std::string on = physics_test::run_case_text(dambreak_case(), "load_parts_on", common);
+    auto on_overrides = common;
+    on_overrides.push_back("collision.distance=0.8");
+    const std::string on =
+        physics_test::run_case_text(dambreak_case(), "load_parts_on", on_overrides);
     auto off_overrides = common;
     off_overrides.push_back("collision.distance=0");
     const std::string off =
@@ -78,12 +84,13 @@ TEST(BodyLoadParts, PartsAddUpToTheTotalAndCollisionsOffGiveNoCollisionPart)
     {
         EXPECT_LE(worst_mismatch(f_on, c), 1.0) << c;
         EXPECT_LE(worst_mismatch(f_off, c), 1.0) << c;
-        // The run exercises the parts: collisions load the bed from the start of the collapse,
-        // the guard holds particles off a vertical wall (fx) from about 0.15 s; above 1 N/m each.
+        // The run exercises the parts: collisions load the bed from the start of the collapse
+        // (from 0.05 s), the guard holds particles off the bed (fz) and a vertical wall (fx, from
+        // 0.29 s); above 1 N/m each (measured 152-457 and 10-60 N/m at most by 0.6 s).
         EXPECT_GT(largest(f_on.at("tank_" + c + "_collision_N_per_m")), 1.0) << c;
         // Without the collision step its part is exactly zero in every row.
         EXPECT_EQ(largest(f_off.at("tank_" + c + "_collision_N_per_m")), 0.0) << c;
     }
     EXPECT_GT(largest(f_on.at("tank_fx_guard_N_per_m")), 1.0);
-    EXPECT_GT(largest(f_off.at("tank_fx_guard_N_per_m")), 1.0);
+    EXPECT_GT(largest(f_on.at("tank_fz_guard_N_per_m")), 1.0);
 }

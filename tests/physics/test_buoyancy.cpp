@@ -247,8 +247,9 @@ TEST(Buoyancy, SubmergedBox2D)
 
 TEST(Buoyancy, SubmergedBoxPairForce2D)
 {
-    // The pair-sum force: exact while the particles keep their lattice (as here), which is why
-    // it is no longer the default (docs/theory.md, "Body forces").
+    // The pair-sum force (the fluid-wall momentum exchange of the symmetric gradient): measured
+    // -0.9 % here; on the 3D girder's slanted faces it reads +5 % (docs/theory.md, "Fluid
+    // force on a body"), which is why the surface integral stays the default.
     const std::string out = physics_test::run_case_text(box_2d, "buoyancy_box_pairs_2d",
                                                         {"measure.force_method=\"pairs\""});
     const Settled f = settled_force(out, "N_per_m", 0.6, 1.0);

@@ -85,7 +85,6 @@ kinematic_viscosity = %.17g
 gravity = [%.17g, 0.0]
 [particles]
 spacing = %.17g
-smoothing_ratio = 1.3
 [time]
 dt = 5.0e-4
 [ppe]

@@ -16,6 +16,36 @@ namespace isph::app
 namespace
 {
 
+/// A uniform number in [-1, 1) from a 64-bit key (splitmix64's finaliser): a reproducible
+/// stream per (seed, particle id, component), independent of the order particles are made in.
+double uniform_from_key(std::uint64_t key)
+{
+    std::uint64_t z = key + 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
+}
+
+/// The case's perturbation of the initial fluid ([particles] position_jitter, velocity_jitter).
+template <int Dim>
+void jitter_fluid(particles::ParticleSet<Dim>& ps, const io::CaseConfig& config, Real dp)
+{
+    const auto seed = static_cast<std::uint64_t>(config.jitter_seed) * 0x100000001b3ULL;
+    for (Index i = 0; i < ps.n_fluid; ++i)
+    {
+        const auto key =
+            seed ^ (static_cast<std::uint64_t>(ps.id[static_cast<std::size_t>(i)]) << 8);
+        for (int d = 0; d < Dim; ++d)
+        {
+            ps.position[static_cast<std::size_t>(i)][d] +=
+                config.position_jitter * dp * uniform_from_key(key + static_cast<unsigned>(d));
+            ps.velocity[static_cast<std::size_t>(i)][d] =
+                config.velocity_jitter * uniform_from_key(key + 16 + static_cast<unsigned>(d));
+        }
+    }
+}
+
 template <int Dim> Vec<Dim> vec_from(const std::array<Real, 3>& a)
 {
     Vec<Dim> v;
@@ -327,6 +357,8 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
         ps.kind[i] = static_cast<std::uint8_t>(Kind::fluid);
         ps.id[i] = static_cast<std::int64_t>(i);
     }
+    if (config.position_jitter > 0 || config.velocity_jitter > 0)
+        jitter_fluid(ps, config, dp);
     std::size_t k = 0;
     for (const auto& [key, c] : walls)
     {

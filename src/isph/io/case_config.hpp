@@ -87,6 +87,12 @@ struct ProbeSpec
     long position_line = 0; ///< line of the key (messages)
 };
 
+/// Default h / dp of the cubic spline: 1.2 in 2D, 1.3 in 3D (docs/theory.md, "Kernel").
+inline Real default_smoothing_ratio(int dimensions)
+{
+    return dimensions == 3 ? 1.3 : 1.2;
+}
+
 /// The whole case. Defaults here are the documented defaults.
 struct CaseConfig
 {
@@ -106,11 +112,18 @@ struct CaseConfig
 
     // [particles]
     Real spacing = 0.01;        ///< dp, m
-    Real smoothing_ratio = 1.2; ///< h / dp
+    Real smoothing_ratio = 1.2; ///< h / dp (default: default_smoothing_ratio(dimensions))
     SourceRef spacing_source;   ///< where particles.spacing was given (memory-check message)
     /// "cubic_spline" | "wendland_c2". The cubic spline at h = 1.2 dp is the kernel whose square
     /// lattice the symmetric gradient's pair repulsion leaves neutral (docs/theory.md).
     std::string kernel = "cubic_spline";
+    /// Perturbation of the initial fluid (ensembles, disturbance tests): each position
+    /// component moved by a uniform random amount in [-position_jitter, position_jitter] dp, each
+    /// velocity component set to one in [-velocity_jitter, velocity_jitter] m/s; reproducible
+    /// from jitter_seed and the particle id.
+    Real position_jitter = 0;
+    Real velocity_jitter = 0;
+    long jitter_seed = 1;
 
     // [time]
     std::optional<Real> dt;      ///< s, fixed step
@@ -141,7 +154,7 @@ struct CaseConfig
     bool wall_free_surface = true;          ///< wall images of free-surface markers: p = 0
     bool gradient_reference_density = true; ///< corrected/difference gradient over rho_0
     bool consistent_laplacian = true;       ///< PPE Laplacian exact for linear p
-    bool relaxation_full_support = true;    ///< density relaxation off next to the surface
+    bool relaxation_full_support = false;   ///< density relaxation off next to the surface
     /// Free surface also where the position divergence is below this fraction of the dimension
     /// (docs/theory.md, "Free surface"); 0: the density criterion alone.
     Real free_surface_divergence = 0.75;
@@ -175,7 +188,7 @@ struct CaseConfig
     int filter_order = 2;         ///< Butterworth order (applied forward and backward)
     /// Pressure force on measured walls (docs/theory.md, "Body forces"): "surface" integrates the
     /// interpolated pressure over the wall's exact surface; "pairs" sums the fluid-wall pair terms.
-    std::string force_method = "pairs";
+    std::string force_method = "surface";
     /// Front position (series.csv front_x_m, the gauges' front_arrival_time_s): the front is
     /// where the water depth exceeds this, m.
     Real front_min_depth = -1; ///< < 0: 2 * spacing

@@ -65,7 +65,9 @@ const KeyList& schema_keys(std::string_view table)
     static const std::map<std::string, KeyList, std::less<>> schema{
         {"case", {"name", "dimensions", "start_time", "end_time"}},
         {"fluid", {"density", "kinematic_viscosity", "gravity", "smagorinsky_constant"}},
-        {"particles", {"spacing", "smoothing_ratio", "kernel"}},
+        {"particles",
+         {"spacing", "smoothing_ratio", "kernel", "position_jitter", "velocity_jitter",
+          "jitter_seed"}},
         {"time", {"dt", "cfl", "max_dt", "min_dt", "viscous_number"}},
         {"ppe",
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
@@ -883,9 +885,14 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     const Table pa = section(r, root, "particles");
     c.spacing = req_real(pa, "spacing", above(0), "m");
     c.spacing_source = {file, r.line_of(pa.get("spacing")), "particles.spacing"};
-    c.smoothing_ratio =
-        real(pa, "smoothing_ratio", closed(1.0, 2.5), "h / spacing", CaseConfig{}.smoothing_ratio);
+    // Default h / dp by dimension: the ratio at which the symmetric gradient keeps a body's
+    // still-water load and the hydrostatic pressure within 1 % (docs/theory.md, "Kernel").
+    c.smoothing_ratio = real(pa, "smoothing_ratio", closed(1.0, 2.5), "h / spacing",
+                             default_smoothing_ratio(c.dimensions));
     c.kernel = choice(pa, "kernel", {"wendland_c2", "cubic_spline"}, CaseConfig{}.kernel);
+    c.position_jitter = real(pa, "position_jitter", closed(0, 0.1), "dp", 0.0);
+    c.velocity_jitter = real(pa, "velocity_jitter", closed(0, 10), "m/s", 0.0);
+    c.jitter_seed = integer(pa, "jitter_seed", 0, 2147483647, 1);
 
     // [time]
     const Table tm = section(r, root, "time");
@@ -937,7 +944,8 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     c.wall_free_surface = boolean(pp, "wall_free_surface", true);
     c.gradient_reference_density = boolean(pp, "gradient_reference_density", true);
     c.consistent_laplacian = boolean(pp, "consistent_laplacian", true);
-    c.relaxation_full_support = boolean(pp, "relaxation_full_support", true);
+    c.relaxation_full_support =
+        boolean(pp, "relaxation_full_support", CaseConfig{}.relaxation_full_support);
     c.free_surface_divergence = real(pp, "free_surface_divergence", right_open(0, 1), "",
                                      CaseConfig{}.free_surface_divergence);
     c.free_surface_condition =
@@ -1361,6 +1369,11 @@ std::string resolved_case_toml(const CaseConfig& c)
        << "spacing = " << toml_real(c.spacing) << "\n"
        << "smoothing_ratio = " << toml_real(c.smoothing_ratio) << "\n"
        << "kernel = " << toml_string(c.kernel) << "\n";
+    // The perturbation only when one is asked for (a case without one hashes as before).
+    if (c.position_jitter > 0 || c.velocity_jitter > 0)
+        os << "position_jitter = " << toml_real(c.position_jitter) << "\n"
+           << "velocity_jitter = " << toml_real(c.velocity_jitter) << "\n"
+           << "jitter_seed = " << c.jitter_seed << "\n";
     os << "\n[time]\n";
     if (c.dt)
         os << "dt = " << toml_real(*c.dt) << "\n";

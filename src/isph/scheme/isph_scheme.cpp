@@ -85,6 +85,53 @@ Index nearest_wall_particle(const particles::ParticleSet<Dim>& ps,
     return nearest;
 }
 
+/// The same per wall body: for each body among fluid particle i's wall neighbours, its wall
+/// particle whose surface point is nearest to x and lies across from it (at most `capacity`
+/// bodies, nearest first not guaranteed). Where two walls meet (a side wall on a bed, a box
+/// standing in a tank) a particle next to the junction is held off both, not only the one
+/// whose particle happens to be nearest. Returns the count written to `out`.
+template <int Dim>
+int nearest_wall_particle_per_body(const particles::ParticleSet<Dim>& ps,
+                                   const neighbors::NeighborList& neighbors, Index i,
+                                   const Vec<Dim>& x, Real dp, Index* out, int capacity)
+{
+    const Index nf = ps.n_fluid;
+    const Real max_offset2 = 0.75 * 0.75 * dp * dp;
+    Real best[8];
+    std::int32_t group[8];
+    int count = 0;
+    for (Index a = neighbors.offsets[us(i)]; a < neighbors.offsets[us(i) + 1]; ++a)
+    {
+        const Index j = neighbors.indices[us(a)];
+        if (j < nf)
+            continue;
+        const auto k = us(j - nf);
+        const Vec<Dim>& n = ps.wall_normal[k];
+        const Vec<Dim> from_surface = x - (ps.position[us(j)] + ps.wall_distance[k] * n);
+        const Vec<Dim> along = from_surface - from_surface.dot(n) * n;
+        if (along.squaredNorm() > max_offset2)
+            continue;
+        const Real d2 = from_surface.squaredNorm();
+        int slot = 0;
+        while (slot < count && group[slot] != ps.wall_group[k])
+            ++slot;
+        if (slot == count)
+        {
+            if (count == capacity)
+                continue;
+            group[slot] = ps.wall_group[k];
+            best[slot] = std::numeric_limits<Real>::max();
+            ++count;
+        }
+        if (d2 < best[slot])
+        {
+            best[slot] = d2;
+            out[slot] = j - nf;
+        }
+    }
+    return count;
+}
+
 /// Signed distance of x from the surface of wall particle k, along its inward normal.
 template <int Dim>
 Real gap_to_wall_surface(const particles::ParticleSet<Dim>& ps, size_t k, const Vec<Dim>& x)
@@ -1275,7 +1322,7 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
         for (Index i = 0; i < nf; ++i)
         {
             Vec<Dim>& x = ps.position[us(i)];
-            const Vec<Dim> x_before = x;
+            const Vec<Dim> x_moved_from = x;
             x += dt * ps.velocity[us(i)];
             if (!guard)
                 continue;
@@ -1286,45 +1333,50 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
             // held at that gap and loses its velocity into the wall (relative to the wall). It is
             // never pushed away: a particle that starts within min_gap (a lattice cut by a slanted
             // or off-lattice face) stays where the set-up put it.
-            const Index nearest = nearest_wall_particle(ps, fluid_neighbors_, i, x, parameters_.dp);
-            if (nearest < 0)
-                continue;
-            const auto k = us(nearest);
-            Vec<Dim> n = ps.wall_normal[k];
-            Real gap = gap_to_wall_surface(ps, k, x);
-            Real gap_before = gap_to_wall_surface(ps, k, x_before);
-            // An obstacle's exact shape where known: a wall particle carries one face's plane, and
-            // at a convex corner or edge (the girder's deck edges, the ends of a 3D girder) no wall
-            // particle may carry the face a fluid particle is really next to.
-            if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
+            Index nearest_of_body[8];
+            const int bodies_near = nearest_wall_particle_per_body(
+                ps, fluid_neighbors_, i, x, parameters_.dp, nearest_of_body, 8);
+            for (int w = 0; w < bodies_near; ++w)
             {
-                const auto s = shape->closest(x);
-                const Vec<Dim> away = x - s.point;
-                const Real len = away.norm();
-                if (len > 1e-9 * parameters_.dp)
+                const Index nearest = nearest_of_body[w];
+                const Vec<Dim> x_before = x_moved_from;
+                const auto k = us(nearest);
+                Vec<Dim> n = ps.wall_normal[k];
+                Real gap = gap_to_wall_surface(ps, k, x);
+                Real gap_before = gap_to_wall_surface(ps, k, x_before);
+                // An obstacle's exact shape where known: a wall particle carries one face's plane,
+                // and at a convex corner or edge (the girder's deck edges, the ends of a 3D girder)
+                // no wall particle may carry the face a fluid particle is really next to.
+                if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
                 {
-                    gap = s.signed_distance;
-                    n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
-                    gap_before = shape->closest(x_before).signed_distance;
+                    const auto s = shape->closest(x);
+                    const Vec<Dim> away = x - s.point;
+                    const Real len = away.norm();
+                    if (len > 1e-9 * parameters_.dp)
+                    {
+                        gap = s.signed_distance;
+                        n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
+                        gap_before = shape->closest(x_before).signed_distance;
+                    }
                 }
-            }
-            const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
-            if (gap < floor)
-            {
-                const Vec<Dim> u_before = ps.velocity[us(i)];
-                x += (floor - gap) * n;
-                const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
-                const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
-                if (un < 0)
+                const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
+                if (gap < floor)
                 {
-                    ps.velocity[us(i)] -= un * n;
-                    exchanges.push_back({i, nearest, -un * n});
+                    const Vec<Dim> u_before = ps.velocity[us(i)];
+                    x += (floor - gap) * n;
+                    const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
+                    const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
+                    if (un < 0)
+                    {
+                        ps.velocity[us(i)] -= un * n;
+                        exchanges.push_back({i, nearest, -un * n});
+                    }
+                    ++corrected;
+                    // Its energy: the velocity removed, and the height the push back changed.
+                    energy += 0.5 * ps.mass[us(i)] *
+                                  (ps.velocity[us(i)].squaredNorm() - u_before.squaredNorm()) -
+                              ps.mass[us(i)] * parameters_.gravity.dot((floor - gap) * n);
                 }
-                ++corrected;
-                // Its energy: the velocity removed, and the height the push back changed.
-                energy += 0.5 * ps.mass[us(i)] *
-                              (ps.velocity[us(i)].squaredNorm() - u_before.squaredNorm()) -
-                          ps.mass[us(i)] * parameters_.gravity.dot((floor - gap) * n);
             }
         }
     }

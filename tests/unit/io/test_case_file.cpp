@@ -357,17 +357,21 @@ TEST(CaseFile, DamBreak2D)
     EXPECT_EQ(c.solver, "bicgstab");
     EXPECT_EQ(c.preconditioner, "amg");
     EXPECT_EQ(c.matrix_precision, "single");
-    EXPECT_EQ(c.pressure_gradient, "corrected");
+    EXPECT_EQ(c.pressure_gradient, "symmetric");
+    EXPECT_EQ(c.free_surface_condition, "physical");
+    EXPECT_EQ(c.free_surface_offset, 0.5);
+    EXPECT_EQ(c.free_surface_divergence, 0.75);
     EXPECT_TRUE(c.wall_free_surface);
     EXPECT_TRUE(c.gradient_reference_density);
     EXPECT_TRUE(c.consistent_laplacian);
-    EXPECT_TRUE(c.relaxation_full_support);
-    EXPECT_EQ(c.collision_distance, 0.8);
+    EXPECT_FALSE(c.relaxation_full_support);
+    EXPECT_EQ(c.collision_distance, 0.0);
     EXPECT_FALSE(c.shifting);
     EXPECT_EQ(c.shifting_coefficient, 2.0);
     EXPECT_EQ(c.shifting_max, 0.1);
     EXPECT_EQ(c.slip_ratio, 0.8);
     EXPECT_EQ(c.wall_layers, 3);
+    EXPECT_EQ(c.wall_guard, 0.25);
 
     ASSERT_EQ(c.fluid_regions.size(), 1u);
     ASSERT_TRUE(c.fluid_regions[0].box.has_value());
@@ -520,7 +524,9 @@ side = "inside"
     EXPECT_EQ(c.gravity, (A3{0.0, 0.0, -9.81}));
     EXPECT_EQ(c.density, 1000.0);
     EXPECT_EQ(c.max_dt, 1e-3);
-    EXPECT_EQ(c.kernel, "wendland_c2");
+    EXPECT_EQ(c.kernel, "cubic_spline");
+    EXPECT_EQ(c.smoothing_ratio, 1.3); // 3D default (2D: 1.2, CaseFile.DefaultSmoothingRatio)
+    EXPECT_EQ(c.force_method, "surface");
     EXPECT_EQ(c.preconditioner, "amg");
     EXPECT_EQ(c.amg_reuse_steps, 16);
     EXPECT_EQ(c.amg_reuse_slack, 4);
@@ -1093,6 +1099,16 @@ std::string fnv1a(const std::string& s)
     return buf;
 }
 
+TEST(CaseFile, DefaultSmoothingRatioDependsOnTheDimension)
+{
+    // 2D 1.2, 3D 1.3 (docs/theory.md, "Kernel"); a given value is kept in either.
+    EXPECT_EQ(isph::io::default_smoothing_ratio(2), 1.2);
+    EXPECT_EQ(isph::io::default_smoothing_ratio(3), 1.3);
+    const std::string two_d = replace(dambreak, "smoothing_ratio = 1.3\n", "");
+    EXPECT_EQ(parse_case_string(two_d, "case.toml").smoothing_ratio, 1.2);
+    EXPECT_EQ(parse_case_string(dambreak, "case.toml").smoothing_ratio, 1.3);
+}
+
 TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
 {
     const CaseConfig a = parse_case_string(dambreak, "case.toml");
@@ -1100,17 +1116,16 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     ASSERT_EQ(h.size(), 16u);
     EXPECT_EQ(h.find_first_not_of("0123456789abcdef"), std::string::npos);
     EXPECT_EQ(h, fnv1a(isph::io::resolved_case_toml(a)));
-    // Pinned: a change here means old checkpoints and summaries no longer match.
-    // Last changed by ppe.matrix_precision (session 8: the PPE matrix stored in single precision
-    // by default); before that by [measure] force_method (session 5) and by the scheme defaults
-    // of session 4 (corrected gradient, the still-water keys, [collision]).
-    EXPECT_EQ(h, "19271326de4f5f25");
-    // A case that says matrix_precision = "double" hashes as before the key existed (the
-    // precision of every earlier build), so their checkpoints resume with that key.
+    // Pinned: a change here means old checkpoints and summaries no longer match. It changes
+    // with the scheme's defaults, on purpose: a checkpoint of another scheme must not resume
+    // under this one (the energy-consistent scheme's keys, docs/theory.md).
+    EXPECT_EQ(h, "f1c6d1f686e94d5d");
+    // A case that says matrix_precision = "double" hashes differently from the default single
+    // precision.
     const CaseConfig precise =
         parse_case_string(dambreak, "case.toml", {"ppe.matrix_precision=\"double\""});
     EXPECT_EQ(precise.matrix_precision, "double");
-    EXPECT_EQ(isph::io::case_hash(precise), "90c3f02083f8736c");
+    EXPECT_EQ(isph::io::case_hash(precise), "0ba67178ad7c74e0");
     EXPECT_EQ(isph::io::resolved_case_toml(precise).find("matrix_precision"), std::string::npos);
     EXPECT_EQ(h, isph::io::case_hash(parse_case_string(dambreak, "elsewhere/case.toml")));
     // Spelling a default explicitly does not change the case.

@@ -52,6 +52,13 @@ std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
     p.solver.preconditioner = "amg";
     p.amg_reuse_steps = reuse_steps;
     p.amg_reuse_slack = reuse_slack;
+    // The rule is tested on a sequence whose iteration counts vary enough to take the slack:
+    // the corrected gradient with the Dirichlet p = 0 on the surface particles gives that in
+    // 48 ms of this collapse; the default scheme's counts stay flat there.
+    p.pressure_gradient = scheme::SchemeParameters<2>::PressureGradient::corrected;
+    p.physical_free_surface = false;
+    p.free_surface_divergence = 0;
+    p.collision_distance = 0.8;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
     for (auto& m : ps.mass)

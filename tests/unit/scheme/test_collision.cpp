@@ -34,13 +34,21 @@ open_top = true
 measure_force = true
 )";
 
+/// The collision step is off by default: these tests switch it on at its documented 0.8 dp.
+scheme::SchemeParameters<2> collision_parameters(const app::Setup<2>& setup)
+{
+    auto p = test::basic_parameters<2>(setup, 0.01, 0.013);
+    p.collision_distance = 0.8;
+    return p;
+}
+
 struct Fixture
 {
     app::Setup<2> setup;
     scheme::IsphScheme<2> scheme;
     Fixture()
         : setup(app::build_setup<2>(io::parse_case_string(box, "collision.toml"))),
-          scheme(test::basic_parameters<2>(setup, 0.01, 0.013), setup.bodies)
+          scheme(collision_parameters(setup), setup.bodies)
     {
         for (auto& m : setup.ps.mass)
             m = scheme.particle_mass();
