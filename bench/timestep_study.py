@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench import series_accuracy  # noqa: E402  the harness's volume-deviation figure, not a second one
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-REFDATA = os.path.join(os.path.dirname(ROOT), "shared", "refdata", "martin_moyce_1952",
+REFDATA = os.path.join(ROOT, "validation", "data", "martin_moyce_1952",
                        "ocellaris_mm1952_surge_front.csv")
 G = 9.81
 A = 1.0  # column width (m) of the headline case

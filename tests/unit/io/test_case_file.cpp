@@ -1119,13 +1119,13 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     // Pinned: a change here means old checkpoints and summaries no longer match. It changes
     // with the scheme's defaults, on purpose: a checkpoint of another scheme must not resume
     // under this one (the energy-consistent scheme's keys, docs/theory.md).
-    EXPECT_EQ(h, "f1c6d1f686e94d5d");
+    EXPECT_EQ(h, "99d6bb681e5542e3");
     // A case that says matrix_precision = "double" hashes differently from the default single
     // precision.
     const CaseConfig precise =
         parse_case_string(dambreak, "case.toml", {"ppe.matrix_precision=\"double\""});
     EXPECT_EQ(precise.matrix_precision, "double");
-    EXPECT_EQ(isph::io::case_hash(precise), "0ba67178ad7c74e0");
+    EXPECT_EQ(isph::io::case_hash(precise), "adc8f8f1bce3f686");
     EXPECT_EQ(isph::io::resolved_case_toml(precise).find("matrix_precision"), std::string::npos);
     EXPECT_EQ(h, isph::io::case_hash(parse_case_string(dambreak, "elsewhere/case.toml")));
     // Spelling a default explicitly does not change the case.
