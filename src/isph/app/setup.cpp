@@ -40,7 +40,7 @@ void jitter_fluid(particles::ParticleSet<Dim>& ps, const io::CaseConfig& config,
         {
             ps.position[static_cast<std::size_t>(i)][d] +=
                 config.position_jitter * dp * uniform_from_key(key + static_cast<unsigned>(d));
-            ps.velocity[static_cast<std::size_t>(i)][d] =
+            ps.velocity[static_cast<std::size_t>(i)][d] +=
                 config.velocity_jitter * uniform_from_key(key + 16 + static_cast<unsigned>(d));
         }
     }
@@ -205,8 +205,9 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     for (std::size_t w = 0; w < s.bodies.size(); ++w)
         if (!s.wall_fluid_inside[w])
             s.bodies[w].obstacle_shape = s.wall_shapes[w].get();
-    // Fluid: lattice points of each region, on the fluid side of every wall.
-    std::vector<Vec<Dim>> fluid;
+    // Fluid: lattice points of each region, on the fluid side of every wall, with the region's
+    // initial velocity.
+    std::vector<Vec<Dim>> fluid, fluid_velocity;
     for (std::size_t r = 0; r < config.fluid_regions.size(); ++r)
     {
         const auto& region = config.fluid_regions[r];
@@ -246,7 +247,10 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                     keep = false;
             }
             if (keep)
+            {
                 fluid.push_back(x);
+                fluid_velocity.push_back(vec_from<Dim>(region.velocity));
+            }
             else
                 ++s.dropped_near_wall;
         }
@@ -254,16 +258,20 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     // Regions may overlap: drop duplicate lattice points.
     {
         std::map<std::array<long, 3>, bool> seen;
-        std::vector<Vec<Dim>> unique;
-        for (const auto& x : fluid)
+        std::vector<Vec<Dim>> unique, unique_velocity;
+        for (std::size_t f = 0; f < fluid.size(); ++f)
         {
             std::array<long, 3> key{0, 0, 0};
             for (int d = 0; d < Dim; ++d)
-                key[static_cast<std::size_t>(d)] = std::lround(x[d] / dp * 4.0);
-            if (seen.emplace(key, true).second)
-                unique.push_back(x);
+                key[static_cast<std::size_t>(d)] = std::lround(fluid[f][d] / dp * 4.0);
+            if (seen.emplace(key, true).second) // the first region listed keeps the point
+            {
+                unique.push_back(fluid[f]);
+                unique_velocity.push_back(fluid_velocity[f]);
+            }
         }
         fluid.swap(unique);
+        fluid_velocity.swap(unique_velocity);
     }
     if (fluid.empty())
     {
@@ -354,6 +362,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     for (std::size_t i = 0; i < fluid.size(); ++i)
     {
         ps.position[i] = fluid[i];
+        ps.velocity[i] = fluid_velocity[i];
         ps.kind[i] = static_cast<std::uint8_t>(Kind::fluid);
         ps.id[i] = static_cast<std::int64_t>(i);
     }

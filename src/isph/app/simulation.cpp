@@ -170,6 +170,8 @@ public:
         ps.permute_wall(order);
         initial_mass_ = ps.n_fluid * scheme_.particle_mass();
         initial_fluid_ = ps.n_fluid;
+        for (Index i = 0; i < ps.n_fluid; ++i)
+            initial_speed_ = std::max(initial_speed_, ps.velocity[us(i)].norm());
         measure_grid_ = neighbors::CellGrid<Dim>(setup_.domain_lo, setup_.domain_hi,
                                                  scheme_.kernel().support());
     }
@@ -1161,7 +1163,8 @@ private:
     }
 
     /// checks.max_speed, or automatic: 20 sqrt(g H) with H the initial fluid height, ten times
-    /// the dam-break front speed 2 sqrt(g H) (Ritter), so only a blow-up trips it.
+    /// the dam-break front speed 2 sqrt(g H) (Ritter), or ten times the initial fluid's largest
+    /// speed if that is more, so only a blow-up trips it.
     Real max_speed_limit() const
     {
         if (config_.max_speed > 0)
@@ -1170,7 +1173,8 @@ private:
         for (int d = 0; d < Dim; ++d)
             g += config_.gravity[us(d)] * config_.gravity[us(d)];
         const Real height = std::max(setup_.fluid_z_max - setup_.fluid_z_min, config_.spacing);
-        return 20.0 * std::sqrt(std::max(std::sqrt(g), Real(1)) * height);
+        return std::max(20.0 * std::sqrt(std::max(std::sqrt(g), Real(1)) * height),
+                        10.0 * initial_speed_);
     }
 
     static std::string vec_string(const Vec<Dim>& v)
@@ -1471,6 +1475,7 @@ private:
     std::vector<Real> gauge_bed_;                      ///< m, the bed under each gauge
     std::vector<std::uint8_t> gauge_bed_removed_;      ///< the walls' removal when it was found
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
+    Real initial_speed_ = 0; ///< m/s, largest speed of the initial fluid (from the case)
     /// J, sum of the steps' StepReport::correction_energy (series.csv correction_energy_J).
     double correction_energy_total_ = 0;
     std::vector<double> force_times_;

@@ -42,6 +42,7 @@ struct FluidRegionSpec
 {
     std::optional<BoxSpec> box;
     std::optional<PolygonSpec> polygon;
+    std::array<Real, 3> velocity{0, 0, 0}; ///< m/s, initial velocity of the region's fluid
     SourceRef source;
 };
 

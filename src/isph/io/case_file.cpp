@@ -78,7 +78,7 @@ const KeyList& schema_keys(std::string_view table)
         {"shifting", {"enabled", "coefficient", "max_shift"}},
         {"collision", {"distance"}},
         {"boundary", {"slip_ratio", "wall_layers", "wall_guard"}},
-        {"fluid_region", {"box", "polygon", "extrude"}},
+        {"fluid_region", {"box", "polygon", "extrude", "velocity"}},
         {"wall",
          {"name", "box", "polygon", "extrude", "side", "open_top", "slip_ratio", "measure_force",
           "moment_point", "remove_at"}},
@@ -978,6 +978,8 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     {
         FluidRegionSpec f;
         read_shape(t, f.box, f.polygon);
+        if (auto v = opt_point(t, "velocity"))
+            f.velocity = *v;
         f.source = source_ref(t);
         c.fluid_regions.push_back(std::move(f));
     }
@@ -1432,6 +1434,8 @@ std::string resolved_case_toml(const CaseConfig& c)
     {
         os << "\n[[fluid_region]]\n";
         write_shape(os, f.box, f.polygon, d);
+        if (f.velocity != std::array<Real, 3>{0, 0, 0})
+            os << "velocity = " << point_str(f.velocity, d) << "\n";
     }
     for (const auto& w : c.walls)
     {
