@@ -61,6 +61,14 @@ position = [0.3, 0.15]
 [[probe]]
 name = "z21"
 position = [0.3, 0.21]
+[[probe]]
+name = "w03"
+position = [0.6, 0.03]
+wall = "right_wall"
+[[probe]]
+name = "w15"
+position = [0.6, 0.15]
+wall = "right_wall"
 [output]
 vtk_interval = 0.5
 series_interval = 0.005
@@ -167,6 +175,9 @@ void expect_still_tank_2d(const std::string& out)
     // settled over 0.6-1.0 s; the start-up transient of a lattice start decays within ~0.3 s,
     // about two gravity-wave periods of the tank's first mode).
     expect_hydrostatic_probes(out, depth, probes_2d, 0.6, 1.0, 0.01);
+    // The same on the side wall's surface (wall probes, the pressure the surface force method
+    // integrates): within 1 % of rho g H.
+    expect_hydrostatic_probes(out, depth, {{"w03_Pa", 0.03}, {"w15_Pa", 0.15}}, 0.6, 1.0, 0.01);
     // Force on the right wall: rho g H^2 / 2 per metre of width within 1 % (issue 24).
     const auto forces = physics_test::read_csv(out + "/forces.csv");
     const double fx =

@@ -27,6 +27,8 @@ expect empty_fluid     "the fluid is empty" 's/box = { min = \[0.0, 0.0\], max =
 expect gauge_outside   "gauge_outside.toml:43: key 'gauge\[0\].x'" 's/^x = 0.9/x = 5.0/'
 expect arrival_depth   "arrival_depth.toml:44: key 'gauge\[0\].arrival_depth': value 0.9 is out of range: must be in (0, 0.8)" 's/^x = 0.9/x = 0.9\narrival_depth = 0.9/'
 expect probe_outside   "probe_outside.toml:47: key 'probe\[0\].position'" 's/^position = \[0.0, 0.05\]/position = [9.0, 0.05]/'
+expect probe_wall      "probe_wall.toml:48: key 'probe\[0\].wall': no \[\[wall\]\] is named 'hull': the walls are tank" 's/^position = \[0.0, 0.05\]/position = [0.0, 0.05]\nwall = "hull"/'
+expect probe_off_wall  "probe_off_wall.toml:47: key 'probe\[0\].position': probe 'P_bottom' at (0.5, 0.05) lies 0.05 m from the surface of wall 'tank'" 's/^position = \[0.0, 0.05\]/position = [0.5, 0.05]\nwall = "tank"/'
 expect body_outside    "obstacle 'block'" '$a\
 \
 [[wall]]\

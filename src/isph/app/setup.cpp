@@ -157,6 +157,48 @@ template <int Dim> void check_inside_domain(const io::CaseConfig& config, const 
     }
 }
 
+/// The wall sensors of the [[probe]]s that name a wall: the closest point of the wall's shape
+/// and the normal of its surface element there (into the fluid). A probe farther than one
+/// kernel support from that surface is refused: it would be no sensor of that wall.
+template <int Dim>
+std::vector<std::optional<WallProbe<Dim>>> wall_probes(const io::CaseConfig& config,
+                                                       const Setup<Dim>& s)
+{
+    std::vector<std::optional<WallProbe<Dim>>> out(config.probes.size());
+    const Real dp = config.spacing, reach = 2.0 * config.smoothing_ratio * dp;
+    for (std::size_t k = 0; k < config.probes.size(); ++k)
+    {
+        const auto& probe = config.probes[k];
+        if (probe.wall.empty())
+            continue;
+        std::size_t w = 0;
+        while (config.walls[w].name != probe.wall)
+            ++w;
+        const auto& shape = *s.wall_shapes[w];
+        const Vec<Dim> x = vec_from<Dim>(probe.position);
+        const auto c = shape.closest(x);
+        if (std::abs(c.signed_distance) > reach)
+            throw InputError(probe.source.file, probe.position_line, probe.source.key + ".position",
+                             fmt::format("probe '{}' at {} lies {:.4g} m from the surface of wall "
+                                         "'{}'; a wall probe must lie within {:.4g} m of it (one "
+                                         "kernel support)",
+                                         probe.name, point_string<Dim>(x),
+                                         std::abs(c.signed_distance), probe.wall, reach));
+        const auto elements = shape.surface_elements(dp);
+        const geometry::SurfaceElement<Dim>* nearest = nullptr;
+        for (const auto& e : elements)
+            if (!nearest ||
+                (e.point - c.point).squaredNorm() < (nearest->point - c.point).squaredNorm())
+                nearest = &e;
+        WallProbe<Dim> p;
+        p.wall = w;
+        p.point = c.point;
+        p.normal = s.wall_fluid_inside[w] ? Vec<Dim>(-nearest->normal) : nearest->normal;
+        out[k] = p;
+    }
+    return out;
+}
+
 } // namespace
 
 /// Does x lie on the fluid side of every wall but `own` (walls removed at t = 0 do not count;
@@ -404,6 +446,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     s.fluid_z_min = zmin - 0.5 * dp;
     s.fluid_z_max = zmax + 0.5 * dp;
     s.front_origin_x = config.front_origin_x ? *config.front_origin_x : xmax + 0.5 * dp;
+    s.wall_probes = wall_probes<Dim>(config, s);
     s.datum_z = s.fluid_z_min;
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
     {

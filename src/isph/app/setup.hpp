@@ -7,10 +7,20 @@
 #include "isph/particles/particle_set.hpp"
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace isph::app
 {
+
+/// A [[probe]] on a wall's surface: the surface point nearest to its position and the wall's
+/// unit normal there, into the fluid.
+template <int Dim> struct WallProbe
+{
+    std::size_t wall = 0;
+    Vec<Dim> point = Vec<Dim>::Zero();
+    Vec<Dim> normal = Vec<Dim>::Zero();
+};
 
 /// Everything the time loop starts from.
 template <int Dim> struct Setup
@@ -26,6 +36,8 @@ template <int Dim> struct Setup
     /// m, the lowest wall surface (bottom of every wall shape's bounds; the initial fluid's
     /// bottom without walls): the datum of the potential energy in series.csv.
     Real datum_z = 0;
+    /// Per [[probe]]: its wall sensor, if it names a wall.
+    std::vector<std::optional<WallProbe<Dim>>> wall_probes;
     /// Lattice points of the fluid regions left out for lying on a wall's solid side or surface.
     long dropped_near_wall = 0;
 };

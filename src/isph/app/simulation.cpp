@@ -712,8 +712,11 @@ private:
             probe_cols.push_back(p.name + "_Pa");
         probes_ = std::make_unique<io::CsvWriter>(
             out_ + "/probes.csv",
-            std::vector<std::string>{"gauge pressure (Pa, atmosphere = 0), Shepard-interpolated; "
-                                     "nan = dry probe (fluid support below 0.25)"},
+            std::vector<std::string>{
+                "gauge pressure (Pa, atmosphere = 0): a point probe's Shepard average over fluid "
+                "and wall particles, nan = dry (fluid support below 0.25); a wall probe's "
+                "pressure on the wall's surface (docs/theory.md, \"Fluid force on a body\"), "
+                "nan = dry"},
             probe_cols, at(2));
         if (!resume)
         {
@@ -782,8 +785,25 @@ private:
         previous_front_ = front;
         previous_time_ = t;
         std::vector<double> probe_row{t};
-        for (const auto& p : config_.probes)
+        typename scheme::IsphScheme<Dim>::SurfaceScratch scratch;
+        for (size_t k = 0; k < config_.probes.size(); ++k)
         {
+            const auto& p = config_.probes[k];
+            if (const auto& sensor = setup_.wall_probes[k])
+            {
+                // A sensor on a wall: the pressure at its surface point, as the surface force
+                // method reads it; nan when dry. Before the first step no pressure exists yet.
+                if (!(dt > 0))
+                {
+                    probe_row.push_back(0.0);
+                    continue;
+                }
+                const auto value =
+                    scheme_.surface_pressure(ps, measure_grid_, sensor->point, sensor->normal,
+                                             scheme_.bodies()[sensor->wall], dt, scratch);
+                probe_row.push_back(value ? *value : nan_value);
+                continue;
+            }
             Vec<Dim> x;
             for (int d = 0; d < Dim; ++d)
                 x[d] = p.position[static_cast<size_t>(d)];

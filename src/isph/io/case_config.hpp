@@ -79,11 +79,16 @@ struct GaugeSpec
     long x_line = 0, y_line = 0; ///< lines of the keys (messages)
 };
 
-/// One [[probe]]: pressure probe at a point.
+/// One [[probe]]: pressure probe at a point, or a pressure sensor on a wall's surface.
 struct ProbeSpec
 {
     std::string name;
     std::array<Real, 3> position{0, 0, 0};
+    /// A wall's name: the probe is a sensor on that wall's surface, at the surface point
+    /// nearest to `position` (the pressure as the "surface" force method reads it). Empty: the
+    /// Shepard average at `position`.
+    std::string wall;
+    long wall_line = 0; ///< line of the key (messages)
     SourceRef source;
     long position_line = 0; ///< line of the key (messages)
 };

@@ -83,7 +83,7 @@ const KeyList& schema_keys(std::string_view table)
          {"name", "box", "polygon", "extrude", "side", "open_top", "slip_ratio", "measure_force",
           "moment_point", "remove_at"}},
         {"gauge", {"name", "x", "y", "arrival_depth"}},
-        {"probe", {"name", "position"}},
+        {"probe", {"name", "position", "wall"}},
         {"measure",
          {"filter_cutoff_hz", "filter_order", "front_min_depth", "front_origin_x", "force_method"}},
         {"output",
@@ -1067,6 +1067,21 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         probe_names.add(t, p.name);
         p.position = req_point(t, "position");
         p.position_line = r.line_of(t.get("position"));
+        if (const toml::node* n = t.get("wall"))
+        {
+            p.wall = name(t, "wall");
+            p.wall_line = r.line_of(n);
+            const bool known = std::any_of(c.walls.begin(), c.walls.end(),
+                                           [&](const WallSpec& w) { return w.name == p.wall; });
+            if (!known)
+            {
+                std::string names;
+                for (const auto& w : c.walls)
+                    names += (names.empty() ? "" : ", ") + w.name;
+                r.fail(n, t.key("wall"),
+                       "no [[wall]] is named '" + p.wall + "': the walls are " + names);
+            }
+        }
         p.source = source_ref(t);
         c.probes.push_back(std::move(p));
     }
@@ -1475,7 +1490,8 @@ std::string resolved_case_toml(const CaseConfig& c)
     for (const auto& p : c.probes)
         os << "\n[[probe]]\n"
            << "name = " << toml_string(p.name) << "\n"
-           << "position = " << point_str(p.position, d) << "\n";
+           << "position = " << point_str(p.position, d) << "\n"
+           << (p.wall.empty() ? "" : "wall = " + toml_string(p.wall) + "\n");
     os << "\n[measure]\n"
        << "filter_cutoff_hz = " << toml_real(c.filter_cutoff_hz) << "\n"
        << "filter_order = " << c.filter_order << "\n"

@@ -1126,15 +1126,80 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
 }
 
 template <int Dim>
+std::optional<Real> IsphScheme<Dim>::surface_pressure(const particles::ParticleSet<Dim>& ps,
+                                                      const neighbors::CellGrid<Dim>& grid,
+                                                      const Vec<Dim>& x_e, const Vec<Dim>& n_e,
+                                                      const bodies::WallBody<Dim>& body, Real dt,
+                                                      SurfaceScratch& scratch) const
+{
+    // p(x_e): the marker interpolation at the probe x_v = x_e + (dp/2) n_e (where a first-layer
+    // wall particle's marker lies), carried to x_e by the Neumann condition of the wall rows.
+    const Index nf = ps.n_fluid;
+    const Real rho_0 = parameters_.rho_0;
+    const bool linear = parameters_.linear_marker_interpolation;
+    const Vec<Dim> x_v = x_e + 0.5 * parameters_.dp * n_e;
+    auto& nb = scratch.nb;
+    auto& x_nb = scratch.x_nb;
+    auto& psi = scratch.psi;
+    auto& s = scratch.s;
+    nb.clear();
+    x_nb.clear();
+    psi.clear();
+    MarkerSupport support;
+    grid.for_each_near(x_v, kernel_.support(),
+                       [&](Index j, const Vec<Dim>&, Real r)
+                       {
+                           const Real w_ij = kernel_.value(r);
+                           const Real w = ps.mass[us(j)] / ps.density[us(j)] * w_ij;
+                           support.density += ps.mass[us(j)] * w_ij;
+                           support.moment += w * (ps.position[us(j)] - x_v);
+                           if (j >= nf)
+                           {
+                               support.sum_wall += w;
+                               return;
+                           }
+                           nb.push_back(j);
+                           x_nb.push_back(ps.position[us(j)]);
+                           psi.push_back(w);
+                           support.sum_fluid += w;
+                       });
+    if (support.sum_fluid < parameters_.marker_min_support)
+        return std::nullopt; // dry
+    // The probe's u* (velocity weights without the air point, as for markers).
+    Vec<Dim> u_star = Vec<Dim>::Zero();
+    if (parameters_.wall_flux_neumann)
+    {
+        s.resize(nb.size());
+        const std::span<Real> ss(s.data(), nb.size());
+        if (linear)
+            boundary::linear_marker_weights<Dim>(
+                x_v, std::span<const Vec<Dim>>(x_nb.data(), nb.size()),
+                std::span<const Real>(psi.data(), nb.size()), parameters_.h, lattice_moment_det_,
+                parameters_.marker_min_determinant, ss);
+        else
+            for (std::size_t j = 0; j < nb.size(); ++j)
+                s[j] = psi[j] / support.sum_fluid;
+        for (std::size_t j = 0; j < nb.size(); ++j)
+            u_star += s[j] * ps.velocity_star[us(nb[j])];
+    }
+    if (!pressure_weights(x_v, support, x_nb, psi, s))
+        return Real(0); // on the free surface: p = 0
+    Real p = 0;
+    for (std::size_t j = 0; j < nb.size(); ++j)
+        p += s[j] * ps.pressure[us(nb[j])];
+    if (parameters_.wall_flux_neumann)
+        p += rho_0 / dt * (u_star - body.velocity - dt * body.acceleration).dot(x_e - x_v);
+    else
+        p += boundary::wall_pressure_offset<Dim>(x_e, x_v, rho_0, parameters_.gravity,
+                                                 body.acceleration);
+    return parameters_.clamp_negative_pressure ? std::max<Real>(p, 0.0) : p;
+}
+
+template <int Dim>
 void IsphScheme<Dim>::add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt)
 {
     // F_p = -sum_e p(x_e) n_e A_e over the body's exact surface (midpoint rule per element,
     // exact for a linear p on flat faces), independent of how the particles are arranged.
-    // p(x_e): the marker interpolation at the probe x_v = x_e + (dp/2) n_e (where a first-layer
-    // wall particle's marker lies), carried to x_e by the Neumann condition of the wall rows.
-    const Index nf = ps.n_fluid;
-    const Real rho_0 = parameters_.rho_0, probe_offset = 0.5 * parameters_.dp;
-    const bool linear = parameters_.linear_marker_interpolation;
     for (std::size_t b = 0; b < bodies_.size(); ++b)
     {
         const auto& body = bodies_[b];
@@ -1145,67 +1210,14 @@ void IsphScheme<Dim>::add_surface_pressure_loads(const particles::ParticleSet<Di
         std::vector<Real> element_pressure(elements.size(), 0.0);
 #pragma omp parallel
         {
-            std::vector<Index> nb;
-            std::vector<Vec<Dim>> x_nb;
-            std::vector<Real> psi, s;
+            SurfaceScratch scratch;
 #pragma omp for schedule(dynamic, 16)
             for (Index e = 0; e < n_elements; ++e)
             {
                 const auto& element = elements[us(e)];
-                const Vec<Dim> x_v = element.point + probe_offset * element.normal;
-                nb.clear();
-                x_nb.clear();
-                psi.clear();
-                MarkerSupport support;
-                grid_.for_each_near(x_v, kernel_.support(),
-                                    [&](Index j, const Vec<Dim>&, Real r)
-                                    {
-                                        const Real w_ij = kernel_.value(r);
-                                        const Real w = ps.mass[us(j)] / ps.density[us(j)] * w_ij;
-                                        support.density += ps.mass[us(j)] * w_ij;
-                                        support.moment += w * (ps.position[us(j)] - x_v);
-                                        if (j >= nf)
-                                        {
-                                            support.sum_wall += w;
-                                            return;
-                                        }
-                                        nb.push_back(j);
-                                        x_nb.push_back(ps.position[us(j)]);
-                                        psi.push_back(w);
-                                        support.sum_fluid += w;
-                                    });
-                if (support.sum_fluid < parameters_.marker_min_support)
-                    continue; // dry: p = 0
-                // The probe's u* (velocity weights without the air point, as for markers).
-                Vec<Dim> u_star = Vec<Dim>::Zero();
-                if (parameters_.wall_flux_neumann)
-                {
-                    s.resize(nb.size());
-                    const std::span<Real> ss(s.data(), nb.size());
-                    if (linear)
-                        boundary::linear_marker_weights<Dim>(
-                            x_v, std::span<const Vec<Dim>>(x_nb.data(), nb.size()),
-                            std::span<const Real>(psi.data(), nb.size()), parameters_.h,
-                            lattice_moment_det_, parameters_.marker_min_determinant, ss);
-                    else
-                        for (std::size_t j = 0; j < nb.size(); ++j)
-                            s[j] = psi[j] / support.sum_fluid;
-                    for (std::size_t j = 0; j < nb.size(); ++j)
-                        u_star += s[j] * ps.velocity_star[us(nb[j])];
-                }
-                if (!pressure_weights(x_v, support, x_nb, psi, s))
-                    continue; // on the free surface: p = 0
-                Real p = 0;
-                for (std::size_t j = 0; j < nb.size(); ++j)
-                    p += s[j] * ps.pressure[us(nb[j])];
-                if (parameters_.wall_flux_neumann)
-                    p += rho_0 / dt *
-                         (u_star - body.velocity - dt * body.acceleration).dot(element.point - x_v);
-                else
-                    p += boundary::wall_pressure_offset<Dim>(
-                        element.point, x_v, rho_0, parameters_.gravity, body.acceleration);
                 element_pressure[us(e)] =
-                    parameters_.clamp_negative_pressure ? std::max<Real>(p, 0.0) : p;
+                    surface_pressure(ps, grid_, element.point, element.normal, body, dt, scratch)
+                        .value_or(0.0);
             }
         }
         // Summed in element order (reproducible for any thread count).

@@ -254,6 +254,26 @@ private:
     bool pressure_weights(const Vec<Dim>& x_v, const MarkerSupport& support,
                           std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi,
                           std::vector<Real>& s) const;
+
+public:
+    /// Per-thread buffers of surface_pressure.
+    struct SurfaceScratch
+    {
+        std::vector<Index> nb;
+        std::vector<Vec<Dim>> x_nb;
+        std::vector<Real> psi, s;
+    };
+    /// Pressure on a wall's surface at x_e, n_e its unit normal into the fluid (the "surface"
+    /// force method's element pressure, a wall pressure sensor): the marker interpolation at
+    /// x_e + (dp/2) n_e carried to x_e by the wall rows' Neumann condition with this step's u*,
+    /// clamped at 0 like the particle pressures; 0 where that point is on the free surface,
+    /// nullopt where it is dry. `grid` must be binned with the particles' current positions.
+    std::optional<Real> surface_pressure(const particles::ParticleSet<Dim>& ps,
+                                         const neighbors::CellGrid<Dim>& grid, const Vec<Dim>& x_e,
+                                         const Vec<Dim>& n_e, const bodies::WallBody<Dim>& body,
+                                         Real dt, SurfaceScratch& scratch) const;
+
+private:
     /// Pressure force and moment on each body with surface elements (the "surface" method):
     /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
     /// by the wall rows' Neumann condition.
