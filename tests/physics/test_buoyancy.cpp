@@ -3,16 +3,9 @@
 // horizontal force (within 1 % of rho g V), in 2D and in 3D. The force is the one written to
 // forces.csv, as in the flume runs: the surface integral -sum p n A over the girder's exact
 // surface ([measure] force_method = "surface", the default; docs/theory.md, "Fluid force on a
-// body") plus the viscous pair terms. SubmergedBoxPairForce2D keeps the older pair-sum method
-// ("pairs") tested where it is exact: on the lattice.
-//
-// Measured (2026-12-17, session 5): 2D girder at dp = 0.01 m, F_z 94.176 N/m against
-// rho g V = 94.176 N/m, F_x 0, water at rest (max 0.001 m/s); 3D at dp = 0.015 m, F_z 14.127 N
-// against 14.126 N, max 0.0007 m/s. Before the fixes of the same day it was 111.8 +- 44.7 N/m
-// in 2D and the 3D water circulated at 0.3 m/s: the set-up left a void band along the slanted
-// faces, the pair-sum force drifted with the particle disorder, and the wall guard moved fluid
-// through the deck at the section's acute corners (it took one wall particle's plane, and
-// pushed particles that started within its gap). docs/validation.md, docs/theory.md.
+// body") plus the other parts. SubmergedBoxPairForce2D tests the pair-sum method ("pairs").
+// Measured with the default scheme: 2D girder -0.4 %, 2D box +0.01 %, 3D girder +0.24 %, 3D
+// box +0.16 % (docs/validation.md).
 
 #include "run_helpers.hpp"
 
@@ -217,7 +210,7 @@ TEST(Buoyancy, SubmergedGirder2D)
     RecordProperty("fz_over_rho_g_V", std::to_string(f.fz / buoyancy));
     RecordProperty("fx_over_rho_g_V", std::to_string(f.fx / buoyancy));
     // Issue 3: vertical force rho g V within 2 %, horizontal within 1 % of rho g V.
-    // Measured: 94.176 against 94.176 N/m, F_x 0.
+    // Measured: 93.82 against 94.18 N/m (-0.4 %), F_x -0.07 N/m.
     EXPECT_NEAR(f.fz, buoyancy, 0.02 * buoyancy);
     EXPECT_NEAR(f.fx, 0.0, 0.01 * buoyancy);
 }
@@ -240,7 +233,7 @@ TEST(Buoyancy, SubmergedBox2D)
     const double buoyancy = 1000 * 9.81 * 0.2 * 0.06; // N per metre of width
     RecordProperty("fz_over_rho_g_V", std::to_string(f.fz / buoyancy));
     // Issue 3's bounds: vertical rho g V within 2 %, horizontal within 1 % of rho g V.
-    // Measured: 117.721 against 117.720 N/m, F_x 0.
+    // Measured: 117.73 against 117.72 N/m (+0.01 %), F_x -0.03 N/m.
     EXPECT_NEAR(f.fz, buoyancy, 0.02 * buoyancy);
     EXPECT_NEAR(f.fx, 0.0, 0.01 * buoyancy);
 }
@@ -248,7 +241,7 @@ TEST(Buoyancy, SubmergedBox2D)
 TEST(Buoyancy, SubmergedBoxPairForce2D)
 {
     // The pair-sum force (the fluid-wall momentum exchange of the symmetric gradient): measured
-    // -0.9 % here; on the 3D girder's slanted faces it reads +5 % (docs/theory.md, "Fluid
+    // +0.06 % here; on the 3D girder's slanted faces it reads +5 % (docs/theory.md, "Fluid
     // force on a body"), which is why the surface integral stays the default.
     const std::string out = physics_test::run_case_text(box_2d, "buoyancy_box_pairs_2d",
                                                         {"measure.force_method=\"pairs\""});
