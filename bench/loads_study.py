@@ -6,10 +6,13 @@ members whose initial positions are perturbed by 1e-3 dp ([particles] position_j
 per member), and optionally at several CFL numbers. Per run it reads summary.json and forces.csv:
 
 - U: the mean front speed at the first gauge (summary gauges.<G>.mean_front_speed_m_s, the
-  arrival of `arrival_depth` of water), m/s;
+  arrival of `arrival_depth` of water), m/s, and by the front rule
+  (front_mean_front_speed_m_s);
 - Fx, Fz: the filtered (15 Hz) peaks of the girder's force, and the raw F_x peak;
 - I: the impulse of F_x over the first impact, the integral of the raw F_x over the 0.3 s after
-  first contact (the first row with a non-zero force), N s (2D: per metre).
+  first contact, N s (2D: per metre); first contact = the first sample at which the 15 Hz
+  F_x reaches 10 % of its peak (a splash droplet touches the girder long before the bore), and
+  the guard part's share of the same integral.
 
 It writes every run's figures and, per (spacing, cfl), their mean and standard deviation to
 a JSON file (default bench/results/<date>-<commit>-loads.json) and prints a table. A member
@@ -40,13 +43,15 @@ def read_csv(path):
     return np.genfromtxt(rows, delimiter=",", names=True)
 
 
-def impulse_after_contact(forces, column, window):
-    """Integral of `column` over `window` seconds from the first row where it is non-zero."""
-    t, f = forces["time_s"], forces[column]
-    wet = np.nonzero(f != 0)[0]
-    if len(wet) == 0:
+def impulse_after_contact(forces, column, filtered, window, share=0.1):
+    """Integral of the raw `column` over `window` seconds from the first contact of the bore:
+    the first row where the low-passed force reaches `share` of its peak (a splash droplet
+    touching the girder earlier gives a non-zero raw force long before the bore does)."""
+    t, f, lp = forces["time_s"], forces[column], forces[filtered]
+    peak = np.max(np.abs(lp))
+    if not peak > 0:
         return None, None
-    t0 = t[wet[0]]
+    t0 = t[np.nonzero(np.abs(lp) >= share * peak)[0][0]]
     keep = (t >= t0) & (t <= t0 + window)
     return float(np.trapz(f[keep], t[keep])), float(t0)
 
@@ -75,14 +80,17 @@ def run_member(isph, case, out, spacing, cfl, seed, threads, end_time, extra, pi
     name, f = next(iter(s["forces"].items()))
     forces = read_csv(os.path.join(out, "forces.csv"))
     unit = "N_per_m" if s["dimensions"] == 2 else "N"
-    impulse, contact = impulse_after_contact(forces, f"{name}_fx_{unit}", 0.3)
     lp = [k for k in f if k.startswith("fx_lp") and k.endswith(f"_peak_{unit}")][0]
+    lp_column = f"{name}_{lp.replace('_peak', '')}"
+    impulse, contact = impulse_after_contact(forces, f"{name}_fx_{unit}", lp_column, 0.3)
+    guard, _ = impulse_after_contact(forces, f"{name}_fx_guard_{unit}", lp_column, 0.3)
     return {
         "spacing_m": spacing, "cfl": cfl, "seed": seed,
         "front_speed_m_s": g["mean_front_speed_m_s"],
+        "front_rule_speed_m_s": g.get("front_mean_front_speed_m_s"),
         "fx_lp_peak": f[lp], "fz_lp_peak": f[lp.replace("fx_", "fz_")],
         "fx_raw_peak": f[f"fx_peak_{unit}"],
-        "fx_impulse_0p3s": impulse, "first_contact_s": contact,
+        "fx_impulse_0p3s": impulse, "fx_guard_impulse_0p3s": guard, "first_contact_s": contact,
         "steps": s["steps"], "wall_time_s": s["wall_time_s"],
         "ppe_mean_iterations": s["ppe"]["mean_iterations"],
     }
@@ -128,7 +136,8 @@ def main():
     for (dp, cfl, seed, out), r in results:
         r.update({"spacing_m": dp, "cfl": cfl, "seed": seed, "folder": os.path.relpath(out, ROOT)})
         runs.append(r)
-    keys = ["front_speed_m_s", "fx_lp_peak", "fz_lp_peak", "fx_raw_peak", "fx_impulse_0p3s"]
+    keys = ["front_speed_m_s", "front_rule_speed_m_s", "fx_lp_peak", "fz_lp_peak", "fx_raw_peak",
+            "fx_impulse_0p3s", "fx_guard_impulse_0p3s"]
     groups = []
     print(f"{'dp':>7} {'cfl':>5} {'n':>2}  " + "  ".join(f"{k:>22}" for k in keys))
     for dp in spacings:

@@ -4,11 +4,8 @@
 Usage: /usr/bin/python3 tools/plot_run.py OUT_DIR   (writes OUT_DIR/figures/*.png)
 Needs Debian's python3-matplotlib and python3-numpy (system interpreter).
 """
-import csv
 import json
 import os
-import sys
-
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -53,17 +50,24 @@ def main(out):
     path = os.path.join(out, "forces.csv")
     if os.path.exists(path):
         d = read_csv(path)
-        comps = [c for c in d if c != "time_s" and "_pressure_" not in c and "_viscous_" not in c
-                 and "_lp" not in c and "_my_" not in c]
-        fig, ax = plt.subplots(len(comps), 1, figsize=(7, 3 * len(comps)), sharex=True,
+        parts = ("pressure", "viscous", "collision", "guard")
+        # The totals: <wall>_<c>_N..., neither a part nor a filtered column.
+        comps = [c for c in d if c != "time_s" and "_lp" not in c and "_my_" not in c
+                 and not any(f"_{p}_" in c for p in parts)]
+        fig, ax = plt.subplots(len(comps), 1, figsize=(8, 3.2 * len(comps)), sharex=True,
                                squeeze=False)
         for k, c in enumerate(comps):
-            ax[k][0].plot(d["time_s"], d[c], lw=0.6, label="raw")
-            lp = [x for x in d if x.startswith(c.rsplit("_N", 1)[0] + "_lp")]
-            for x in lp:
-                ax[k][0].plot(d["time_s"], d[x], lw=1.5, label=x.split("_")[-3])
-            ax[k][0].set_ylabel(c)
-            ax[k][0].legend()
+            stem, unit = c.rsplit("_N", 1)
+            a = ax[k][0]
+            a.plot(d["time_s"], d[c], lw=0.5, color="0.6", label="raw (all parts)")
+            for x in [x for x in d if x.startswith(stem + "_lp")]:
+                hz = x[len(stem) + 3:].split("_")[0]
+                a.plot(d["time_s"], d[x], lw=1.6, color="C0", label=f"raw low-passed at {hz} Hz")
+            guard = f"{stem}_guard_N{unit}"
+            if guard in d and max(abs(v) for v in d[guard]) > 0:
+                a.plot(d["time_s"], d[guard], lw=0.5, color="C3", label="wall-guard part (raw)")
+            a.set_ylabel(c)
+            a.legend(fontsize=7)
         ax[-1][0].set_xlabel("time [s]")
         fig.tight_layout()
         fig.savefig(os.path.join(fig_dir, "forces.png"), dpi=120)
