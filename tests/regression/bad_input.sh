@@ -46,6 +46,21 @@ if [ $rc -ne 2 ] || ! grep -q -- "--out: cannot create directory /proc/isph_cann
 else
   echo "ok   out_dir: $(head -1 "$out/out_dir.log")"
 fi
+# Command-line errors are bad input too: exit 2 (not CLI11's own codes), with a message; --help 0.
+cli() { # name, expected-substring, arguments...
+  local name="$1" want="$2"; shift 2
+  "$isph" "$@" > "$out/$name.log" 2>&1
+  local rc=$?
+  if [ $rc -ne 2 ] || ! grep -q -- "$want" "$out/$name.log"; then
+    echo "FAIL $name: exit $rc, want 2 and '$want'; got: $(cat "$out/$name.log")"; fail=1
+  else
+    echo "ok   $name: $(head -1 "$out/$name.log")"
+  fi
+}
+cli unknown_command "unknown command 'frobnicate': the commands are run, check" frobnicate
+cli missing_case "case is required" run
+cli unknown_option "not expected: --frob" run --frob "$src/cases/dambreak_2d.toml"
+"$isph" --help > /dev/null 2>&1 || { echo "FAIL: --help exit $?"; fail=1; }
 # A valid run writes outputs that a third-party reader (VTK) opens.
 sed -e 's/^end_time = 0.5/end_time = 0.02/' "$src/cases/dambreak_2d.toml" > "$out/short.toml"
 "$isph" run "$out/short.toml" --out "$out/short" --quiet || { echo "FAIL: short run"; fail=1; }

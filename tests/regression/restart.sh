@@ -3,8 +3,9 @@
 # give bit-identical series, gauges, probes, forces, frames, final state and summary.json's
 # gauge arrivals and force peaks (the water reaches gauge G2 before the mid-run checkpoint and
 # G1 after it; the tank's load has all four parts); SIGTERM stops with exit 5
-# and a checkpoint that restarts to the same result; a changed case, a truncated and a foreign
-# checkpoint are refused with exit 2. The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
+# and a checkpoint that restarts to the same result, and so does SIGHUP; output.checkpoint_keep
+# deletes the older checkpoints; a changed case, a truncated and a foreign checkpoint are
+# refused with exit 2. The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
@@ -62,6 +63,26 @@ elif [ "$rc" -eq 0 ]; then
 else
   echo "FAIL: SIGTERM gave exit $rc, want 5"; fail=1
 fi
+# 2b. SIGHUP (a closed terminal) is a stop request like SIGTERM: exit 5 with a checkpoint.
+"$isph" run "$case_file" --out "$out/hangup" "${common[@]}" &
+pid=$!
+for _ in $(seq 1 200); do [ -s "$out/hangup/series.csv" ] && [ "$(wc -l < "$out/hangup/series.csv")" -gt 8 ] && break; sleep 0.05; done
+kill -HUP "$pid"; wait "$pid"; rc=$?
+if [ "$rc" -eq 5 ]; then
+  [ -s "$out/hangup/checkpoints/latest" ] && echo "ok   SIGHUP stops with exit 5 and a checkpoint"     || { echo "FAIL: SIGHUP left no checkpoint"; fail=1; }
+elif [ "$rc" -eq 0 ]; then
+  echo "note: the run finished before the signal arrived; SIGHUP path not exercised"
+else
+  echo "FAIL: SIGHUP gave exit $rc, want 5"; fail=1
+fi
+# 2c. output.checkpoint_keep: of the run's checkpoints only the newest N stay on disk.
+"$isph" run "$case_file" --out "$out/keep" "${common[@]}" --set output.checkpoint_interval=0.02 \
+  --set output.checkpoint_keep=2 || { echo "FAIL: keep run"; fail=1; }
+kept=$(ls "$out/keep/checkpoints" | grep -c '^checkpoint_.*\.bin$')
+newest=$(ls "$out/keep/checkpoints" | grep '^checkpoint_.*\.bin$' | sort | tail -1)
+{ [ "$kept" -eq 2 ] && [ "$(cat "$out/keep/checkpoints/latest")" = "$newest" ]; } \
+  && echo "ok   checkpoint_keep = 2 keeps the newest 2 of 10" \
+  || { echo "FAIL: checkpoint_keep = 2 left $kept checkpoints: $(ls "$out/keep/checkpoints")"; fail=1; }
 # 3. Refusals, each exit 2 with a message.
 "$isph" run "$case_file" --out "$out/changed" "${common[@]}" --set ppe.relaxation=0.1 \
   --restart "$out/straight/checkpoints/latest" > "$out/changed.log" 2>&1

@@ -80,7 +80,27 @@ int main(int argc, char** argv)
                         "continue the search in --out: reuse the runs in its calibration.csv, "
                         "continue an unfinished run from its checkpoint");
 
-    CLI11_PARSE(cli, argc, argv);
+    // Command-line errors are bad input: exit status 2 (docs/running.md), not CLI11's own codes;
+    // --help and --version exit 0.
+    try
+    {
+        cli.parse(argc, argv);
+    }
+    catch (const CLI::ParseError& e)
+    {
+        if (argc > 1 && argv[1][0] != '-' && cli.get_subcommands().empty())
+        {
+            std::string names;
+            for (const auto* sub : cli.get_subcommands({}))
+                names += (names.empty() ? "" : ", ") + sub->get_name();
+            std::fprintf(stderr,
+                         "isph: error: unknown command '%s': the commands are %s (isph "
+                         "--help)\n",
+                         argv[1], names.c_str());
+            return 2;
+        }
+        return cli.exit(e) == 0 ? 0 : 2;
+    }
     try
     {
         if (*calibrate)

@@ -114,7 +114,8 @@ template <int Dim> Real time_step(const io::CaseConfig& c, Real h, Real max_spee
     return dt;
 }
 
-/// The first SIGINT / SIGTERM asks the run to stop after the current step with a checkpoint;
+/// The first SIGINT / SIGTERM / SIGHUP (a closed terminal, a lost ssh session) asks the run to
+/// stop after the current step with a checkpoint;
 /// the handler then restores the default action, so a second signal stops at once (every file
 /// is written atomically or append-only, so none is left corrupt).
 std::atomic<int> stop_requested{0};
@@ -130,6 +131,7 @@ void install_signal_handlers()
     stop_requested.store(0);
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);
+    std::signal(SIGHUP, request_stop);
 }
 
 int stop_signal()
@@ -489,20 +491,26 @@ private:
     {
         if (config_.checkpoint_keep <= 0)
             return;
-        std::vector<std::string> names;
+        // checkpoint_<step>.bin, the step zero-padded to at least 9 digits (checkpoint_name).
+        std::vector<std::pair<long long, std::string>> steps_and_names;
         std::error_code ec;
+        const std::string prefix = "checkpoint_", suffix = ".bin";
         for (const auto& e : std::filesystem::directory_iterator(out_ + "/checkpoints", ec))
         {
             const std::string f = e.path().filename().string();
-            if (f.size() == 28 && f.rfind("checkpoint_", 0) == 0 && f.ends_with(".bin") &&
-                f != current)
-                names.push_back(f);
+            if (f == current || f.size() <= prefix.size() + suffix.size() ||
+                f.rfind(prefix, 0) != 0 || !f.ends_with(suffix))
+                continue;
+            const std::string digits =
+                f.substr(prefix.size(), f.size() - prefix.size() - suffix.size());
+            if (digits.find_first_not_of("0123456789") != std::string::npos)
+                continue;
+            steps_and_names.emplace_back(std::stoll(digits), f);
         }
-        // Zero-padded step numbers: name order is step order, newest last.
-        std::sort(names.begin(), names.end());
-        const size_t keep = us(config_.checkpoint_keep) - 1; // `current` is one of them
-        for (size_t i = 0; i + keep < names.size(); ++i)
-            std::filesystem::remove(out_ + "/checkpoints/" + names[i], ec);
+        std::sort(steps_and_names.begin(), steps_and_names.end()); // oldest first
+        const size_t keep = us(config_.checkpoint_keep) - 1;       // `current` is one of them
+        for (size_t i = 0; i + keep < steps_and_names.size(); ++i)
+            std::filesystem::remove(out_ + "/checkpoints/" + steps_and_names[i].second, ec);
     }
 
     /// Resume from a checkpoint file or from a checkpoints/latest pointer.
