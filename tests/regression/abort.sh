@@ -22,6 +22,11 @@ if [ $rc -ne 3 ] || ! grep -q "speed_out_of_range: at step [0-9]*" "$out/aborted
   echo "FAIL: want exit 3 and speed_out_of_range; exit $rc: $log"; exit 1
 fi
 echo "ok   exit 3: $(grep 'run aborted' "$out/aborted.log")"
+# The folder says so: summary.json's status is "aborted", with the check as the reason.
+grep -q '"status": "aborted"' "$out/aborted/summary.json" \
+  && grep -q '"status_reason": "speed_out_of_range: at step' "$out/aborted/summary.json" \
+  && echo "ok   summary.json: status aborted, reason speed_out_of_range" \
+  || { echo "FAIL: summary.json does not say the run aborted: $(grep status "$out/aborted/summary.json")"; fail=1; }
 step=$(sed -n 's/.*speed_out_of_range: at step \([0-9]*\).*/\1/p' "$out/aborted.log")
 [ -s "$out/aborted/abort_$step.vtu" ] || { echo "FAIL: no abort_$step.vtu"; fail=1; }
 grep -q 'Name="offending"' "$out/aborted/abort_$step.vtu" || { echo "FAIL: no offending field"; fail=1; }

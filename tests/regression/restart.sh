@@ -49,6 +49,10 @@ arrivals=$(grep '"arrival_time_s"' "$out/straight/summary.json" | tr -d ' \n')
 [[ "$arrivals" =~ ^\"arrival_time_s\":0\.1[1-9][0-9]*,\"arrival_time_s\":0\.0[0-9]*,$ ]] \
   || { echo "FAIL: want G1's arrival in (0.1, 0.2) s and G2's before 0.1 s, got $arrivals"; fail=1; }
 same "$out/straight" "$out/restarted" && echo "ok   restart from $first is bit-identical"
+{ grep -q '"status": "completed"' "$out/restarted/summary.json" \
+    && grep -q '"status_reason": null' "$out/restarted/summary.json"; } \
+  && echo "ok   summary.json: status completed" \
+  || { echo "FAIL: summary.json status of a finished run"; fail=1; }
 # 2. SIGTERM: stop with exit 5 and a checkpoint, restart from latest, same result.
 "$isph" run "$case_file" --out "$out/signal" "${common[@]}" --set case.end_time=0.2 &
 pid=$!
@@ -69,7 +73,12 @@ pid=$!
 for _ in $(seq 1 200); do [ -s "$out/hangup/series.csv" ] && [ "$(wc -l < "$out/hangup/series.csv")" -gt 8 ] && break; sleep 0.05; done
 kill -HUP "$pid"; wait "$pid"; rc=$?
 if [ "$rc" -eq 5 ]; then
-  [ -s "$out/hangup/checkpoints/latest" ] && echo "ok   SIGHUP stops with exit 5 and a checkpoint"     || { echo "FAIL: SIGHUP left no checkpoint"; fail=1; }
+  [ -s "$out/hangup/checkpoints/latest" ] && echo "ok   SIGHUP stops with exit 5 and a checkpoint" \
+    || { echo "FAIL: SIGHUP left no checkpoint"; fail=1; }
+  { grep -q '"status": "stopped"' "$out/hangup/summary.json" \
+      && grep -q '"status_reason": "signal 1"' "$out/hangup/summary.json"; } \
+    && echo "ok   summary.json: status stopped, reason signal 1" \
+    || { echo "FAIL: summary.json after SIGHUP: $(grep status "$out/hangup/summary.json")"; fail=1; }
 elif [ "$rc" -eq 0 ]; then
   echo "note: the run finished before the signal arrived; SIGHUP path not exercised"
 else

@@ -220,6 +220,7 @@ public:
             io::remove_stale_temporaries(out_ + sub);
         io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
         const auto wall_start = std::chrono::steady_clock::now();
+        wall_start_ = wall_start;
         auto& ps = setup_.ps;
         if (!options_.restart.empty())
             restore(options_.restart);
@@ -342,7 +343,8 @@ public:
             {
                 write_forces();
                 flush_series();
-                write_summary(steps_, t_, elapsed(wall_start));
+                write_summary(steps_, t_, elapsed(wall_start), "stopped",
+                              fmt::format("signal {}", stop_signal()));
                 throw RunStopped(fmt::format(
                     "stopped by signal {} at step {}, t = {:.6g} s; checkpoint {}/checkpoints/"
                     "latest; continue with --restart {}/checkpoints/latest",
@@ -355,7 +357,7 @@ public:
         flush_series();
         if (config_.checkpoint_interval > 0 || config_.checkpoint_wall_interval > 0)
             write_checkpoint(); // the end state, so a longer end_time can continue from it
-        write_summary(steps_, t_, elapsed(wall_start));
+        write_summary(steps_, t_, elapsed(wall_start), "completed", "");
     }
 
 private:
@@ -1250,6 +1252,17 @@ private:
         {
             kept += fmt::format("; no checkpoint of the last good step: {}", e.what());
         }
+        // The folder's summary says the run aborted, and why (not a finished run's summary).
+        try
+        {
+            write_summary(
+                step, t, elapsed(wall_start_), "aborted",
+                fmt::format("{}: at step {}, t = {:.6g} s: {}", check, step, t, diagnosis));
+        }
+        catch (const std::exception& e)
+        {
+            kept += fmt::format("; summary.json not written: {}", e.what());
+        }
         throw RunAborted(
             check, fmt::format("at step {}, t = {:.6g} s: {} ({})", step, t, diagnosis, kept));
     }
@@ -1326,11 +1339,16 @@ private:
             std::fprintf(stderr, "%s\n", line.c_str());
     }
 
-    void write_summary(long steps, Real t, double wall)
+    /// summary.json; `status` is "completed", "stopped" (by a signal) or "aborted" (a failed
+    /// check), `reason` says why for the last two.
+    void write_summary(long steps, Real t, double wall, const std::string& status,
+                       const std::string& reason)
     {
         const auto& ps = setup_.ps;
         nlohmann::json j;
         j["case"] = config_.name;
+        j["status"] = status;
+        j["status_reason"] = reason.empty() ? nlohmann::json(nullptr) : nlohmann::json(reason);
         j["dimensions"] = Dim;
         j["particles"] = {{"fluid", ps.n_fluid},
                           {"wall", ps.n_wall},
@@ -1504,6 +1522,7 @@ private:
     std::vector<std::uint8_t> gauge_bed_removed_;      ///< the walls' removal when it was found
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
     Real initial_speed_ = 0; ///< m/s, largest speed of the initial fluid (from the case)
+    std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
     /// J, sum of the steps' StepReport::correction_energy (series.csv correction_energy_J).
     double correction_energy_total_ = 0;
     std::vector<double> force_times_;
