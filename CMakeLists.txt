@@ -23,7 +23,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # isph never reads errno after a math call: without this GCC keeps a branch and a library call
 # beside every inlined sqrt (for a negative argument) and cannot drop an unused one, as in the
 # neighbour search's candidate loop. It does not change any computed value (sqrt is correctly
-# rounded either way; docs/benchmarks.md, session 11).
+# rounded either way).
 add_compile_options(-fno-math-errno)
 if(ISPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -31,7 +31,7 @@ if(ISPH_SANITIZE)
 endif()
 
 # The commit recorded in summary.json and --version: `git describe` at every build (not at
-# configure time, which left a stale commit in binaries built later from the same build tree).
+# configure time, whose commit goes stale in binaries built later from the same build tree).
 set(ISPH_GIT_DESCRIBE_CPP ${CMAKE_BINARY_DIR}/generated/git_describe.cpp)
 add_custom_target(isph_git_describe ALL
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${ISPH_GIT_DESCRIBE_CPP}

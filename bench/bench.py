@@ -4,7 +4,8 @@
 Runs the benchmark cases at several spacings and thread counts with `isph run ... --quiet`,
 measures each process's peak resident memory (/usr/bin/time -v, else os.wait4), runs the
 STREAM-like triad probe bench/stream_triad.cpp, writes every figure to
-bench/results/<date>-<git short hash>.json and regenerates docs/benchmarks.md from that file.
+bench/results/<date>-<git short hash>.json and its tables beside it (the same name, .md); the
+generated section of docs/benchmarks.md is one line naming the latest tables file.
 
 Never part of the test suite: it measures and reports, it does not pass or fail.
 """
@@ -48,7 +49,8 @@ PHASE_SHORT = {
 #   in particle count, up to 320 000 (2D dam break) and 1 000 000 (3D) fluid particles: their
 #   cost per particle-step is that of the first steps (max_dt-capped, near-hydrostatic flow).
 # - The headline case (issue 4) is the 1 m x 2 m dam break simulated over the issue's full 0-1 s,
-#   with 2 threads, at 0.02 and 0.01 m (0.005 m would take most of an hour here).
+#   with 2 threads, at 0.02 and 0.01 m (0.005 m is too long a run for the harness;
+#   docs/benchmarks.md, "Current figures", has one run by hand).
 FULL = {
     "cases": [
         {
@@ -97,9 +99,9 @@ FULL = {
         },
         # The 2D flume at the seed case's own spacing over 200 steps: the scaling runs' 20 steps
         # from rest hold the one-time work of the first step (the first hierarchy, the first
-        # sort from the lattice order, the first frames; at 2 threads the first step took 21 ms of
-        # the 110-130 ms, session 17); this run gives the thread ratio of the steps that follow, as
-        # a run of seconds has it.
+        # sort from the lattice order, the first frames: a large part of a 20-step run on 2
+        # threads); this run gives the thread ratio of the steps that follow, as a run of seconds
+        # has it.
         {
             "key": "flume_2d_0_0p2s",
             "file": "examples/nakao2011/flume_2d.toml",
@@ -359,7 +361,7 @@ def core_transfer_sample(exe, trips=100000, reps=5):
 
 def one_run(root, isph, case, spacing, threads, outdir):
     case_file = os.path.join(root, case["file"])
-    cmd = [isph, "run", case_file, "--out", outdir, "--quiet",
+    cmd = [isph, "run", case_file, "--out", outdir, "--quiet", "--overwrite",
            "--set", f"particles.spacing={spacing}",
            "--set", f"case.end_time={case['end_time']}",
            "--threads", str(threads)]
@@ -430,7 +432,7 @@ def one_run(root, isph, case, spacing, threads, outdir):
         "ppe_matrix_bytes": timing.get("ppe_matrix_bytes"),
         "ppe_matrix_bandwidth_GB_s": timing.get("ppe_matrix_bandwidth_GB_s"),
         # The same passes split: products (Krylov, residuals, restrictions, prolongations) and
-        # sweeps (smoother, ILU(0)); absent from a summary.json older than session 16.
+        # sweeps (smoother, ILU(0)); absent from the summary.json of older builds.
         "ppe_product_bandwidth_GB_s": timing.get("ppe_product_bandwidth_GB_s"),
         "ppe_sweep_bandwidth_GB_s": timing.get("ppe_sweep_bandwidth_GB_s"),
     })
@@ -548,12 +550,12 @@ def derive(runs):
 
 
 # ---------------------------------------------------------------------------------------------
-# docs/benchmarks.md
+# The tables file (bench/results/<stem>.md) and docs/benchmarks.md's pointer to it
 
 
 def stream_best(res):
-    """Best triad GB/s per thread count over the probes before and after the cases (a result
-    file older than session 16 has only the first)."""
+    """Best triad GB/s per thread count over the probes before and after the cases (an older
+    result file has only the first)."""
     best = {}
     for key in ("stream", "stream_end"):
         for r in (res.get(key) or {}).get("runs", []):
@@ -586,7 +588,7 @@ def render(res, results_rel):
     L.append(f"Source: commit `{g['short_hash']}` ({g['subject']}); binary reports "
              f"`{', '.join(builds) if builds else '?'}`.{dirty}")
     L.append("")
-    L.append("### Machine")
+    L.append("## Machine")
     L.append("")
     L.append("| | |")
     L.append("|---|---|")
@@ -618,13 +620,14 @@ def render(res, results_rel):
         L.append("")
     L.append("Every ratio below (speed-ups, finest/coarsest, fractions of the STREAM bandwidth) is "
              "taken between figures measured in this one invocation of `bench/run`, on this machine. "
-             "Each configuration was run once; on a shared machine single runs scatter by "
-             "several per cent, more for the 2-thread runs.")
+             "Where a configuration ran several times (`--pairs`), the derived figures use its "
+             "fastest run; on a shared machine single runs scatter by several per cent, more for "
+             "the 2-thread runs.")
     L.append("")
 
     # STREAM
     st = res.get("stream") or {}
-    L.append("### Memory bandwidth (STREAM-like triad)")
+    L.append("## Memory bandwidth (STREAM-like triad)")
     L.append("")
     if st.get("runs"):
         L.append(f"`a[i] = b[i] + s c[i]`, three arrays of {st['n']:,} doubles "
@@ -682,7 +685,7 @@ def render(res, results_rel):
     hl = d.get("headline", [])
     if hl:
         case = next(r for r in runs if r.get("headline"))
-        L.append("### Headline: 2D dam break, 1 m x 2 m column in a 4 m x 3 m tank")
+        L.append("## Headline: 2D dam break, 1 m x 2 m column in a 4 m x 3 m tank")
         L.append("")
         L.append(f"Case `{case['case_file']}`, simulated from 0 to {case['end_time_requested_s']} s "
                  "(the issue's reference figures are for 0-1 s, 2 threads).")
@@ -700,7 +703,7 @@ def render(res, results_rel):
         L.append("")
         L.append("The volume column is what a larger step may cost: the fluid volume (sum of m / rho, "
                  "`fluid_volume_m3` in `series.csv`) drifts further from its start the larger the "
-                 "step (section \"What each change bought\" below, session 10, \"time step against accuracy\").")
+                 "step (docs/benchmarks.md, section \"Time step\").")
         L.append("")
         comp = [h for h in hl if h["threads"] == 2 and any(abs(h["spacing_m"] - s) < 1e-12 for s in REFERENCES)]
         for h in comp:
@@ -720,7 +723,7 @@ def render(res, results_rel):
             L.append("")
 
     # All runs
-    L.append("### All runs")
+    L.append("## All runs")
     L.append("")
     L.append("Per particle-step figures divide by the **fluid** particle count (as "
              "`timing.per_particle_step_s` in `summary.json` does); wall particles also cost work "
@@ -752,7 +755,7 @@ def render(res, results_rel):
     L.append("")
 
     # Phase split
-    L.append("### Time per fluid particle-step by phase (µs)")
+    L.append("## Time per fluid particle-step by phase (µs)")
     L.append("")
     L.append("| case | dp (m) | thr | " + " | ".join(PHASE_SHORT[p] for p in PHASES) +
              " | other | total | PPE solve share |")
@@ -781,7 +784,7 @@ def render(res, results_rel):
 
     # Speed-up
     if d["speedup"]:
-        L.append("### Threads: 2 threads against 1")
+        L.append("## Threads: 2 threads against 1")
         L.append("")
         def walls_cell(best, every):
             # The fastest run, and all of them when the configuration was repeated (--pairs).
@@ -825,7 +828,7 @@ def render(res, results_rel):
 
     # Resolution
     if d["resolution"]:
-        L.append("### Growth with resolution (finest over coarsest spacing)")
+        L.append("## Growth with resolution (finest over coarsest spacing)")
         L.append("")
         L.append("| case | threads | spacings (m) | fluid particles ratio | mean PPE iterations ratio | cost per particle-step ratio |")
         L.append("|---|---:|---|---:|---:|---:|")
@@ -842,7 +845,7 @@ def render(res, results_rel):
         L.append("")
 
     # Targets
-    L.append("### Issue 4's targets, at the sizes run here")
+    L.append("## Issue 4's targets, at the sizes run here")
     L.append("")
     L.append("Each row is taken from this invocation's runs; the scaling runs are a few steps from "
              "rest, so their PPE iteration counts are those of a near-hydrostatic flow.")
@@ -884,46 +887,69 @@ def render(res, results_rel):
     else:
         L.append("| PPE sparse products >= 50 % of STREAM | not measured |")
     L.append("")
-    L.append("The comparison of preconditioners is `bench/run --ppe-solvers` (section \"PPE "
-             "preconditioners\" below).")
+    L.append("The comparison of preconditioners is `bench/run --ppe-solvers` (docs/benchmarks.md, "
+             "section \"PPE preconditioners\").")
     return "\n".join(L)
 
 
-def write_doc(root, res, results_path):
-    doc = os.path.join(root, "docs", "benchmarks.md")
+def tables_path(results_path):
+    """The tables file of a results file: the same path with .md for .json."""
+    return os.path.splitext(results_path)[0] + ".md"
+
+
+def write_tables(root, res, results_path):
+    """Writes render()'s tables of `res` (read from results_path) to tables_path(results_path),
+    beside the results file; returns that path."""
     rel = os.path.relpath(results_path, root)
-    body = DOC_BEGIN + "\n" + render(res, rel) + "\n" + DOC_END
-    if os.path.exists(doc):
+    path = tables_path(results_path)
+    text = (f"# Benchmark tables of `{rel}`\n\n"
+            "Generated by `bench/run` from the results file named here (`bench/run --render FILE` "
+            "writes them again); edits are overwritten. docs/benchmarks.md describes the tools, the "
+            "cases and what the figures mean.\n\n" + render(res, rel))
+    with open(path + ".tmp", "w") as f:
+        f.write(text if text.endswith("\n") else text + "\n")
+    os.replace(path + ".tmp", path)
+    log(f"wrote {os.path.relpath(path, root)}")
+    return path
+
+
+def point_doc(root, tables, results_path):
+    """Sets the section between the bench markers of docs/benchmarks.md to one line naming the
+    tables file and its results file; the rest of the doc is left as it is. Does nothing (but
+    say so) when the doc or its markers are missing, or the files are not in bench/results/."""
+    doc = os.path.join(root, "docs", "benchmarks.md")
+    resdir = os.path.join(root, "bench", "results")
+    if os.path.dirname(os.path.realpath(tables)) != os.path.realpath(resdir):
+        log(f"{os.path.relpath(doc, root)} left alone: {tables} is not in bench/results/")
+        return
+    try:
         with open(doc) as f:
             old = f.read()
-        if DOC_BEGIN in old and DOC_END in old:
-            pre = old.split(DOC_BEGIN, 1)[0]
-            post = old.split(DOC_END, 1)[1]
-            text = pre + body + post
-        else:
-            text = None
-    else:
-        text = None
-    if text is None:
-        text = (
-            "# Benchmarks\n\n"
-            "Measured with the benchmark harness `bench/run` (issue 4), which is not part of the test "
-            "suite. It builds isph if needed, runs the cases in `bench/cases/` at several spacings "
-            "with 1 and 2 threads and a STREAM-like triad probe, writes "
-            "`bench/results/<date>-<git short hash>.json` and regenerates the section between the "
-            "markers below from that file (`bench/run --render FILE` redoes only this step). Text "
-            "outside the markers is kept.\n\n"
-            "    bench/run              # about 5-15 minutes on 2 cores\n"
-            "    bench/run --no-build   # use build/isph as it is\n\n"
-            "## Latest results\n\n" + body + "\n\n"
-            "## What each change bought\n\n"
-            "Hand-written: one entry per optimisation, with the results files before and after.\n"
-            "No optimisation has been measured yet.\n")
-    tmp = doc + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text if text.endswith("\n") else text + "\n")
-    os.replace(tmp, doc)
-    log(f"wrote {os.path.relpath(doc, root)}")
+    except OSError:
+        log(f"{os.path.relpath(doc, root)} not found: left alone")
+        return
+    if DOC_BEGIN not in old or DOC_END not in old.split(DOC_BEGIN, 1)[1]:
+        log(f"{os.path.relpath(doc, root)} has no bench markers: left alone")
+        return
+    line = (f"The tables of the latest `bench/run` are in `{os.path.relpath(tables, root)}` "
+            f"(from `{os.path.relpath(results_path, root)}`).")
+    pre, rest = old.split(DOC_BEGIN, 1)
+    post = rest.split(DOC_END, 1)[1]
+    text = pre + DOC_BEGIN + "\n" + line + "\n" + DOC_END + post
+    if text == old:
+        return
+    with open(doc + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(doc + ".tmp", doc)
+    log(f"wrote {os.path.relpath(doc, root)} (pointer to {os.path.relpath(tables, root)})")
+
+
+def write_doc(root, res, results_path, point=True):
+    """The tables of `res` beside its results file, and (point) docs/benchmarks.md's pointer to
+    them."""
+    tables = write_tables(root, res, results_path)
+    if point:
+        point_doc(root, tables, results_path)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -935,9 +961,12 @@ def main():
     ap.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap.add_argument("--isph", default=None, help="binary to benchmark (default ROOT/build/isph)")
     ap.add_argument("--quick", action="store_true", help="tiny smoke run of the harness itself")
-    ap.add_argument("--render", metavar="FILE", help="only regenerate docs/benchmarks.md from FILE")
+    ap.add_argument("--render", metavar="FILE",
+                    help="only write the tables of results file FILE (beside it, .md) and point "
+                    "docs/benchmarks.md at them")
     ap.add_argument("--keep", action="store_true", help="keep the run folders")
-    ap.add_argument("--no-docs", action="store_true", help="do not touch docs/benchmarks.md")
+    ap.add_argument("--no-docs", action="store_true",
+                    help="do not touch docs/benchmarks.md (the tables file is still written)")
     ap.add_argument("--omp-wait-policy", choices=["passive", "active"], default=None,
                     help="set OMP_WAIT_POLICY for the runs (default: leave the environment as it is); "
                     "passive helps on a machine shared with other work")
@@ -949,15 +978,15 @@ def main():
                     "glibc.malloc.hugetlb=1 (2 MB pages), as scripts/malloc-env.sh gives the "
                     "README's commands (docs/running.md, \"Memory pages\")")
     ap.add_argument("--note", default="The machine was shared with other work while these runs "
-                    "were made (2 cores, other sessions building and testing), so absolute times "
+                    "were made (2 cores, other builds and tests running), so absolute times "
                     "and especially the 2-thread figures are pessimistic and noisy.",
-                    help="a note on the machine's state, printed in bold in docs/benchmarks.md")
+                    help="a note on the machine's state, printed in bold in the tables file")
     ap.add_argument("--pairs", type=int, default=2, metavar="N",
                     help="run each 1-thread/2-thread configuration N times, the two thread counts "
                          "alternating; speed-ups and every derived figure use the fastest run of "
                          "each (the least disturbed on a shared machine), all runs are kept in "
-                         "the results file (default 2; session 11 saw single runs minutes apart "
-                         "differ by half)")
+                         "the results file (default 2; on a shared machine single runs minutes "
+                         "apart can differ widely)")
     ap.add_argument("--ppe-solvers", action="store_true",
                     help="run the PPE preconditioner comparison instead (bench/ppe_bench.py)")
     ap.add_argument("--ppe-render", metavar="FILE",
@@ -984,7 +1013,7 @@ def main():
     if a.render:
         with open(a.render) as f:
             res = json.load(f)
-        write_doc(root, res, os.path.abspath(a.render))
+        write_doc(root, res, os.path.abspath(a.render), point=not a.no_docs)
         return 0
 
     cfg = QUICK if a.quick else FULL
@@ -1046,8 +1075,8 @@ def main():
                 else:
                     log(f"  FAILED, exit status {r['exit_status']}: {r.get('stderr_tail', '')[-300:]}")
     res["runs"] = runs
-    # The probe again after the cases: on this shared host one probe ranged from 30 to 64 GB/s
-    # on 2 threads between invocations (session 16), so each ratio takes the better of the two.
+    # The probe again after the cases: on a shared host the probe's result moves widely between
+    # invocations and within one, so each ratio takes the better of the two.
     res["stream_end"] = stream_probe(root, cfg["stream_threads"], cfg.get("stream_n"))
     res["core_transfer_end"] = core_transfer_sample(transfer_exe)
     res["derived"] = derive(runs)
@@ -1064,8 +1093,9 @@ def main():
         f.write("\n")
     os.replace(path + ".tmp", path)
     log(f"wrote {os.path.relpath(path, root)}")
-    if not a.no_docs and not a.quick:
-        write_doc(root, res, path)
+    # The tables always (tmp-quick.md for --quick, a smoke test of the rendering); the doc's
+    # pointer only for a full run.
+    write_doc(root, res, path, point=not a.no_docs and not a.quick)
     if not a.keep:
         shutil.rmtree(TMP, ignore_errors=True)
     else:

@@ -3,10 +3,11 @@
 // Two OpenMP threads, placed as the runs' threads are (not pinned), hand one cache line back
 // and forth: thread 0 writes 2k + 1 and waits for 2k + 2, thread 1 waits for 2k + 1 and writes
 // 2k + 2. One round trip is two transfers of the line between the threads' caches, so the
-// one-way figure is half a round trip. It tells how far apart the two cores are: on the host
-// of docs/benchmarks.md it ranged from about 40 ns (cores sharing a cache) to 100-530 ns (far
-// apart, session 14), which moves every 2-thread figure whose threads share data each step
-// (the smoother's sweeps, the neighbour search's permutation).
+// one-way figure is half a round trip. It tells how far apart the two cores are: cores sharing
+// a cache hand the line over several times faster than cores far apart (the figures of this
+// host: docs/benchmarks.md, "The machine", and docs/running.md, "Threads"), which moves every
+// 2-thread figure whose threads share data each step (the smoother's sweeps, the neighbour
+// search's permutation).
 //
 // Usage: core_transfer [round trips] [repetitions]   (defaults 100 000 and 5); needs 2 threads.
 // Prints one JSON object: threads, round_trips, repetitions, best/median one-way ns.

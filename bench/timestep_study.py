@@ -8,8 +8,8 @@ deviation of the fluid volume from its start, the surge front against Martin & M
 the tabulated range up to t = 0.7 s, without and with the best constant time shift <= 0.09 s,
 i.e. Delta T <= 0.4), and the far-wall probe P_bottom (10 ms moving average: its peak and its
 rms difference from the first run's over 0.5-1 s). With --json FILE the rows are also written
-there. Not a test: nothing passes or fails. Its figures are in docs/benchmarks.md ("What each
-change bought", session 10, "time step against accuracy").
+there. Not a test: nothing passes or fails. Its figures are in docs/benchmarks.md, section
+"Time step".
 
     /usr/bin/python3 bench/timestep_study.py [--isph build/isph] [--cfl 0.2,0.45,0.6,0.8,1.0]
         [--spacing 0.01] [--threads 2] [--out DIR] [--set KEY=VALUE ...] [--json FILE]
@@ -88,7 +88,7 @@ def main():
     rows, first_probe, build = [], None, None
     for c in cfls:
         out = os.path.join(a.out, f"cfl{c:g}")
-        cmd = [a.isph, "run", case, "--out", out, "--threads", str(a.threads), "--quiet",
+        cmd = [a.isph, "run", case, "--out", out, "--threads", str(a.threads), "--quiet", "--overwrite",
                "--set", "case.end_time=1.0", "--set", f"time.cfl={c:g}",
                "--set", f"particles.spacing={a.spacing:g}", "--set", "output.vtk_interval=0"]
         for kv in a.set:

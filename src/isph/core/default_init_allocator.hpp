@@ -14,10 +14,10 @@ namespace isph
 /// nothing) instead of value-initialising (zeroing). For arrays whose every entry a parallel loop
 /// writes right after they are sized, such as the PPE matrix and the AMG products: resize() then
 /// touches no page, and each thread's first write places and zeroes the pages it fills, instead
-/// of one thread zeroing them all before the loop (2 us per KB of first touch on the machine of
-/// docs/benchmarks.md, session 14; on a two-socket node, the pages land near the thread that
-/// uses them). Hand-written because the standard library has no such allocator and Boost's
-/// default_init would be a dependency for ten lines.
+/// of one thread zeroing them all before the loop (the first touches' page faults are then shared
+/// by the threads; on a two-socket node, the pages land near the thread that uses them).
+/// Hand-written because the standard library has no such allocator and Boost's default_init
+/// would be a dependency for ten lines.
 template <class T> struct DefaultInitAllocator : std::allocator<T>
 {
     using value_type = T;

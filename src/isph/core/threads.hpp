@@ -11,14 +11,13 @@ namespace isph
 /// Serial and parallel runs give the same bits (every loop guarded by it is element- or row-wise,
 /// or sums fixed blocks). The threshold depends on how idle threads wait, read once from the
 /// environment:
-/// - they poll (libgomp's default, or GOMP_SPINCOUNT >= 1000 as the scripts set): 2 048. The 2D
-///   flume at dp 0.01 m (6 567 PPE rows) ran 1-10 % faster on 2 threads than with 16 384, its
-///   neighbour search 0.078 against 0.093-0.108 s; the headline 0.4-1.8 % (docs/benchmarks.md,
-///   session 16);
+/// - they poll (libgomp's default, or GOMP_SPINCOUNT >= 1000 as the scripts set): 2 048, with
+///   which the 2D flume at dp 0.01 m (6 567 PPE rows) runs faster on 2 threads than with 16 384;
 /// - they sleep at once (OMP_WAIT_POLICY=passive, or GOMP_SPINCOUNT below 1 000): 16 384. Each
-///   fork then wakes a sleeping thread (5-50 us), and 2 048 made the same flume run 50 % slower.
-/// Beside a busy process the lower threshold doubled the flume's loss (6.4 against 3.2 s, one
-/// thread 1.0 s): docs/running.md tells users to give a run only free cores.
+///   fork then wakes a sleeping thread, and 2 048 makes the same flume markedly slower.
+/// Beside a busy process the lower threshold makes the flume's loss larger, as it forks more
+/// often: docs/running.md ("Threads", where the figures are) tells users to give a run only
+/// free cores.
 Index parallel_min_work();
 
 /// The threshold for the given environment values (null: not set); parallel_min_work() is this

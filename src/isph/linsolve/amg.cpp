@@ -23,8 +23,8 @@
 #include <omp.h>
 #endif
 
-/// Forces a lambda inline: GCC left the smoother's per-entry lambdas of the diagonal-first path
-/// as calls, which made that path slower than the general one (measured on the 2D PPE).
+/// Forces a lambda inline: without it GCC leaves the smoother's per-entry lambdas of the
+/// diagonal-first path as calls, which makes that path slower than the general one.
 #define ISPH_INLINE_LAMBDA __attribute__((always_inline))
 
 namespace isph::linsolve
@@ -83,7 +83,7 @@ std::vector<Index> row_shares(Index rows, int threads)
 struct RowScratch
 {
     std::vector<Index> mark, pos;
-    // Blocks rather than growing vectors: the vectors' doubling held up to 3x the rows at the
+    // Blocks rather than growing vectors: a vector's doubling holds up to 3x the rows at the
     // set-up's memory peak (massif, 3D dam break).
     BlockBuffer<ColumnIndex> cols;
     BlockBuffer<Real> values;
@@ -94,7 +94,7 @@ struct RowScratch
 /// result then has no values, as the strength graphs, which are only read for their columns). Each
 /// thread builds a fixed contiguous share of the rows into its own buffers, which are then copied
 /// into place, so the result does not depend on the thread count (a row is always computed by the
-/// same code in the same order). Replaces the count-then-fill two-pass form, which ran every row's
+/// same code in the same order). One pass rather than count-then-fill, which runs every row's
 /// loops twice.
 template <class RowFn>
 CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row,
@@ -141,8 +141,8 @@ CsrMatrix build_rows(Index rows, Index columns, Index expected_work, RowFn&& row
 /// C = A B (Gustavson, two passes; each row on one thread, entries in order of first
 /// appearance, sums in storage order: thread-count independent). Two passes rather than
 /// build_rows: the product is the largest matrix of the set-up, and counting first allocates it
-/// exactly (build_rows' growing per-thread buffers held up to 3x its size at the peak, measured
-/// with massif on the 3D dam break; the two forms took the same time on one thread).
+/// exactly (build_rows' growing per-thread buffers hold up to 3x its size at the peak, massif on
+/// the 3D dam break; on one thread the two forms cost the same time).
 template <class MatrixA> CsrMatrix multiply_matrices(const MatrixA& a, const CsrMatrix& b)
 {
     CsrMatrix c;
@@ -269,8 +269,8 @@ CsrMatrix transpose(const CsrMatrix& a)
 
 /// Symmetrised strength graph (no values, no diagonal): j ~ i if |a_ij| >= theta max_k|a_ik|
 /// or the same holds in row j for i. Kept as the directed graph S and its transpose rather than
-/// their union: the union was one more copy of the graph at the set-up's memory peak (3D dam
-/// break, massif), and visiting S's row, then S^T's, gives the union's neighbours in the same
+/// their union: the union would be one more copy of the graph at the set-up's memory peak (3D
+/// dam break, massif), and visiting S's row, then S^T's, gives the union's neighbours in the same
 /// order of first appearance (a repeat is a neighbour already seen, which the aggregation
 /// treats alike), so the aggregates are unchanged.
 struct StrengthGraph
@@ -490,8 +490,8 @@ template <class Matrix> bool diagonal_first(const Matrix& a)
 
 /// 1 / a_ii per row. `first` (diagonal_first(a)): every row's diagonal is its first entry, the
 /// only one of its column (columns are unique per row), so it is read there, not searched for:
-/// the same value (0 + a_ii is a_ii exactly), a fifth of the pass's time (0.26 -> 0.05 ms on
-/// the 2D dam break's PPE, one thread; it runs at every refresh of a kept hierarchy).
+/// the same value (0 + a_ii is a_ii exactly) for much less than the search costs (the pass runs at
+/// every refresh of a kept hierarchy).
 template <class Matrix> std::vector<Real> inverse_diagonal(const Matrix& a, bool first)
 {
     std::vector<Real> d(us(a.rows));
@@ -558,7 +558,7 @@ template <class Matrix> SweepSchedule colour_blocks(const Matrix& a, Index block
                 if (j >= first && j < end)
                     continue;
                 // A shift, not a division: a 64-bit division by the run-time block size per
-                // entry made the refresh of the 2D flume's hierarchy 40 % slower.
+                // entry is a large part of the cost of refreshing a kept hierarchy.
                 const Index other = j >> block_shift;
                 if (seen[us(other)] != q)
                 {
@@ -908,10 +908,11 @@ void AmgHierarchy::solve_coarse(ConstVector b, Vector x) const
 Index AmgHierarchy::smoother_block_rows(Index rows)
 {
     // Blocks of one colour are uncoupled and swept at once, each in place and in row order.
-    // 512 rows on large levels; on the 2D flume's finest level at dp 0.01 m (6 567 rows) that
-    // made 13 blocks in 5 colours, too few to share (sweep_pays_in_parallel), and its sweeps
-    // ran on one thread. In 128-row blocks (52, 6 colours) two threads share them: a V-cycle
-    // 124-134 -> 81-84 us there, medians (docs/benchmarks.md, session 17).
+    // 512 rows on large levels; smaller levels get smaller blocks, so that their colours hold
+    // enough blocks for the threads to share (sweep_pays_in_parallel). In 512-row blocks the 2D
+    // flume's finest level at dp 0.01 m (6 567 rows) has 13 blocks in 5 colours and is swept on
+    // one thread; in 128-row blocks (52, 6 colours) two threads share it and the V-cycle is
+    // faster (docs/linsolve.md, "AMG").
     Index block = 512;
     while (block > 128 && rows < 32 * block)
         block /= 2;
@@ -928,9 +929,10 @@ bool AmgHierarchy::sweep_pays_in_parallel(const Level& l)
     // The sweep's critical path, in blocks: each colour takes as long as its largest share.
     // A coarse level of a few blocks per colour leaves threads idle at every colour's barrier,
     // and the threads' x values then cross between caches: the 2D dam break's level 1 (6 blocks
-    // in 5 colours) swept in 26 us on one thread and 36 us on two. In parallel only where the
-    // path is at most 1/1.75 of the blocks (level 1 of the 2D flume, 2 colours of 3 blocks,
-    // 1.5x by the count, measured 24.4 / 23.6 us: no gain). Either way the same bits.
+    // in 5 colours) sweeps slower on two threads than on one (docs/linsolve.md, "AMG"). In
+    // parallel only where the path is at most 1/1.75 of the blocks (level 1 of the 2D flume,
+    // 2 colours of 3 blocks, 1.5x by the count, gains nothing on two threads). Either way the
+    // same bits.
     const Index colours = static_cast<Index>(l.colour_start.size()) - 1;
     Index path = 0;
     for (Index c = 0; c < colours; ++c)
@@ -956,12 +958,13 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
     // the blocks of a colour at once, each swept in place. Blocks of a colour are uncoupled, so
     // every row reads the current values of all its columns: a true Gauss-Seidel sweep in the
     // order colour, block, row, whatever the thread count, and the backward sweep is the exact
-    // reverse of the forward one (so V(1,1) is symmetric). Until session 13 the blocks were
-    // swept at once regardless of coupling, each reading the other blocks' values from a copy
-    // made before the sweep: choosing per entry between the copy and x made a sweep cost 2
-    // products instead of 1 on one thread (docs/benchmarks.md, session 13). Each thread takes the
-    // same share of every colour's blocks (its fraction of them, in block order), so the rows a
-    // thread writes stay near the rows the products give it (balanced_rows) and in its own cache.
+    // reverse of the forward one (so V(1,1) is symmetric). Multicolour rather than all blocks at
+    // once regardless of coupling (block Jacobi between blocks): that form reads the other
+    // blocks' values from a copy made before the sweep, and choosing per entry between the copy
+    // and x makes its sweep far costlier than a product on one thread (docs/linsolve.md, "AMG",
+    // "Why multicolour"). Each thread takes the same share of every colour's blocks (its fraction
+    // of them, in block order), so the rows a thread writes stay near the rows the products give
+    // it (balanced_rows) and in its own cache.
 #pragma omp parallel if (a.nonzeros() >= parallel_min_work() && sweep_pays_in_parallel(l))
     {
         const auto [thread, threads] = thread_in_team();
@@ -993,21 +996,21 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                 const Index size = std::min(l.block_rows, n - begin);
                 // With other threads, the x values this block reads outside itself were mostly
                 // written by the previous colours, some by another thread: each such cache line
-                // is a transfer between cores, 100-530 ns on this machine, which the sweep's
-                // chain of rows cannot hide. Asked for all at once at the block's start, they
-                // arrive together (a hint only: the loads below read whatever x holds then).
-                // 2D dam break's PPE, 2 threads, the cores far apart: 154-164 -> 146-150 us a
-                // sweep; with them near, no change (docs/benchmarks.md, session 14).
+                // is a transfer between cores (bench/core_transfer.cpp measures one), which the
+                // sweep's chain of rows cannot hide. Asked for all at once at the block's start,
+                // they arrive together (a hint only: the loads below read whatever x holds then).
+                // It shortens the sweep when the cores are far apart and changes nothing when
+                // they are near (docs/linsolve.md, "AMG").
                 if (threads > 1)
                     for (Index e = l.remote_offsets[us(k)]; e < l.remote_offsets[us(k) + 1]; ++e)
                         __builtin_prefetch(xs + l.remote_lines[us(e)]);
                 // Four partial sums (in a fixed order, so deterministic) shorten each row's chain
                 // of additions. The backward sweep also walks each row's entries backwards: memory
                 // is then read in one descending stream, which the hardware prefetcher follows
-                // (rows descending with entries ascending ran 5x slower on the 3D PPE). The four
-                // sums are named scalars, not an array indexed by position: an indexed array stays
-                // in memory and chains every entry through a store and a reload (the sweep ran
-                // at 3.7 products' time; docs/benchmarks.md).
+                // (rows descending with entries ascending are several times slower on the 3D
+                // PPE). The four sums are named scalars, not an array indexed by position: an
+                // indexed array stays in memory and chains every entry through a store and a
+                // reload.
                 auto term = [&](Index i, Index p)
                 {
                     const Index j = cols[p];
@@ -1048,8 +1051,8 @@ void AmgHierarchy::smooth_with(const Matrix& a, const Level& l, ConstVector b, V
                 // Rows whose diagonal is their first entry (the PPE assembles them so): the same
                 // sums without the diagonal's test, each entry in the same partial sum as in row(),
                 // which adds an exact 0 for the diagonal, so the bits are the same. The test and
-                // select per entry cost a sixth of a V-cycle on the PPE in single precision, a
-                // tenth in double (docs/benchmarks.md, session 8).
+                // select per entry are a sizeable part of a V-cycle on the PPE (docs/linsolve.md,
+                // "AMG").
                 auto off_diagonal = [&](Index p) ISPH_INLINE_LAMBDA
                 { return values[p] * xs[cols[p]]; };
                 auto row_diagonal_first = [&](Index i, bool descending) ISPH_INLINE_LAMBDA

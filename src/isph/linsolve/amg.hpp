@@ -1,7 +1,7 @@
 // linsolve: smoothed-aggregation algebraic multigrid (one V-cycle = one preconditioner apply).
 //
 // Hand-written rather than taken from ViennaCL or hypre (both measured on the real PPE matrices,
-// docs/linsolve.md "Choosing the AMG"):
+// docs/linsolve.md, "AMG": "Why hand-written, not a library"):
 //  - isph promises bit-identical results for any OpenMP thread count and after a restart
 //    (tests/regression/threads.sh, restart.sh). ViennaCL 1.7.1's aggregation coarsening writes
 //    aggregate ids from several threads into the same entries ("write races between threads are
@@ -9,10 +9,19 @@
 //    its hierarchy, and the pressure, depend on the thread count and on the run's history;
 //  - Debian's hypre is built without threads (one core on one process) and needs MPI initialised
 //    even in a serial run (OpenMPI singleton start-up, leak reports under AddressSanitizer).
-// Every step here is either sequential (strength graph, aggregation, transposes, dense coarse LU)
-// or computes each output row on one thread in a fixed order (products; the smoother's blocks,
-// coloured by the matrix's pattern so that the blocks of a colour are uncoupled), so the
-// hierarchy and every apply are thread-count independent.
+// Every step gives the bits of a sequential build, whatever the thread count:
+//  - sequential: the greedy aggregation, the greedy colouring of the smoother's blocks, the dense
+//    coarse LU;
+//  - parallel, each output row computed by one thread in a fixed order: the strength graph and
+//    the smoothed prolongator (each thread builds a fixed contiguous share of the rows into its
+//    own buffers, copied into place in row order), the matrix products, the diagonals;
+//  - the transposes: a counting sort with one histogram per thread over a fixed contiguous
+//    share of the rows, placed in thread order, which is the order of the sequential sort;
+//  - the smoother: its blocks are coloured by the matrix's pattern so that the blocks of a
+//    colour are uncoupled, and a sweep (threads sharing a colour's blocks) is the sequential
+//    Gauss-Seidel sweep in the order colour, block, row.
+// So the hierarchy and every apply are thread-count independent (docs/linsolve.md, "AMG":
+// "Determinism").
 #pragma once
 
 #include "isph/linsolve/csr_matrix.hpp"
@@ -40,9 +49,8 @@ struct AmgOptions
     /// Gauss-Seidel sweeps before the coarse correction (forward order) and after it (backward
     /// order, the exact reverse). None before and two after: with x = 0 the residual is b itself,
     /// so a cycle makes one pass over each level's matrix fewer than with one sweep each side. In
-    /// the 2D dam break (dp 0.01 m, 0-0.6 s) it took 1.5 % fewer BiCGSTAB iterations and 22 % less
-    /// solve time than the symmetric 1 + 1 (replayed systems: 2 % more iterations;
-    /// docs/benchmarks.md, session 12). CG needs the symmetric cycle
+    /// the measured runs it takes less PPE solve time than the symmetric 1 + 1, at a similar
+    /// number of BiCGSTAB iterations (docs/linsolve.md, "AMG"). CG needs the symmetric cycle
     /// (pre_sweeps == post_sweeps, see symmetric()), which solve() builds for itself.
     int pre_sweeps = 0;
     int post_sweeps = 2;
@@ -57,7 +65,7 @@ struct AmgOptions
 /// Wall seconds of the parts of the set-up (summed over the levels).
 struct AmgSetupTimes
 {
-    double aggregation = 0; ///< strength graph and aggregates (sequential)
+    double aggregation = 0; ///< strength graph (parallel by rows) and aggregates (sequential)
     double prolongator = 0; ///< smoothed P and its transpose R
     double galerkin = 0;    ///< A_c = R (A P)
     double coarse = 0;      ///< diagonals and the dense LU of the coarsest level

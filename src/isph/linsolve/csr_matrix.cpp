@@ -44,8 +44,8 @@ namespace
 /// finish(r, (A x)_r) for every row r. Each row is summed by one thread in a fixed order: the
 /// result is thread-count independent. Four partial sums (entries 4k, 4k+1, 4k+2, 4k+3)
 /// instead of one: a single running sum makes every entry wait for the previous addition (4
-/// cycles), and the compiler may not reorder it without -ffast-math; measured on the 2D PPE, a
-/// product 2.1x faster (docs/benchmarks.md).
+/// cycles), and the compiler may not reorder it without -ffast-math; the four sums make the
+/// product about twice as fast on the 2D PPE.
 template <class Value, class Finish>
 void for_each_row_product(const BasicCsrMatrix<Value>& a, std::span<const Real> x, Finish&& finish)
 {

@@ -181,7 +181,7 @@ template <class F> void for_each_index(Index n, F&& f)
 /// The blocks are shared among the threads as contiguous runs, the rows balanced_rows gives each
 /// thread in the products over `split_offsets` (a matrix's row offsets, the one being solved),
 /// so that a thread's vector passes touch the entries its products and its AMG smoother wrote,
-/// which stay in its own cache (session 11, docs/benchmarks.md). Which thread sums a block does
+/// which stay in its own cache (docs/linsolve.md, "Determinism"). Which thread sums a block does
 /// not change its bits.
 class Reducer
 {
@@ -596,7 +596,7 @@ Outcome run_bicgstab(Krylov& k)
     // The vector passes are fused where one reads what the one before wrote (s and ||s||; t . t
     // and t . s; x, r, ||r|| and the next r_hat . r): fewer passes over the vectors and fewer
     // parallel regions, each sum formed as a separate dot() forms it, so the bits are those of
-    // the unfused method (session 11).
+    // the unfused method (docs/linsolve.md, "Determinism").
     for (int it = 1; it <= k.max_iterations; ++it)
     {
         if (restart)

@@ -90,8 +90,8 @@ Real front_position(const particles::ParticleSet<Dim>& ps, Real dp, Real min_dep
         return std::numeric_limits<Real>::quiet_NaN();
     // x bins of width dp over the fluid's x range (bounded by the domain: particles that leave
     // it are removed), each with its largest particle x. Dense arrays and, in 3D, one sort of the
-    // column keys, rather than ordered maps: the maps took ~10 ms per step at 100 000 particles
-    // (docs/benchmarks.md); the result is the same.
+    // column keys, rather than ordered maps, which are markedly slower at 10^5 particles; the
+    // result is the same.
     const auto n = static_cast<std::size_t>(ps.n_fluid);
     std::vector<long> bx(n), by(n, 0);
     long x_lo = std::numeric_limits<long>::max(), x_hi = std::numeric_limits<long>::min();

@@ -83,8 +83,8 @@ std::size_t parallel_min_items()
 }
 /// The same for the list builder, counted in queries: each query tests the points of 3^Dim
 /// cells (about 60 in 2D, 200 in 3D at h = 1.3 dp), so a few hundred queries are already more
-/// work than waking the team costs. At 16 384 the wall markers' list of the 2D flume at
-/// dp 0.005 m (5 652 queries) was built on one thread (session 11).
+/// work than waking the team costs. At 16 384 (parallel_min_work() where idle threads sleep) the
+/// wall markers' list of the 2D flume at dp 0.005 m (5 652 queries) would be built on one thread.
 constexpr std::size_t parallel_min_queries = 512;
 
 /// Stable counting sort of the items 0..n-1 by key[a] in [0, key_count): order[pos] = item and
@@ -98,10 +98,9 @@ void stable_counting_sort(std::span<const Index> key, Index key_count, std::vect
 {
     // All four passes are parallel: the histograms are zeroed by their own threads and the
     // exclusive scan over (key, thread) runs in contiguous key ranges, one per thread, offset by
-    // the ranges' totals. The serial scan it replaces grows with the cell count, which can far
-    // exceed the particle count (the flume's long, mostly dry grid has 700 000 cells); on the
-    // 2D flume at dp 0.0025 m the neighbour phase went only from 0.229 to 0.221 s on 2 threads
-    // (docs/benchmarks.md, session 11). The positions are those of the serial sort.
+    // the ranges' totals. A serial scan would grow with the cell count, which can far exceed the
+    // particle count (the flume's long, mostly dry grid has 700 000 cells). The positions are
+    // those of the serial sort.
     const std::size_t n = key.size(), keys = static_cast<std::size_t>(key_count);
     if (start)
         start->resize(keys + 1);
@@ -226,9 +225,9 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
             share[static_cast<size_t>(nt)] = capacity;
         }
         // Locals on this thread's stack: kept side by side in a shared array, the threads' end
-        // pointers, written at every entry, shared a cache line and the list took 1.8x the CPU
-        // time on two threads (perf, docs/benchmarks.md). Blocks, not a growing vector, for the
-        // overflow: the vector's doubling held up to 3x the list at the memory peak.
+        // pointers, written at every entry, would share a cache line, which the two cores then
+        // pass back and forth at every entry. Blocks, not a growing vector, for the overflow: a
+        // vector's doubling holds up to 3x the list at the memory peak.
         std::int32_t* const own = list.indices.data() + share[static_cast<size_t>(t)];
         const size_t own_size = share[static_cast<size_t>(t) + 1] - share[static_cast<size_t>(t)];
         size_t count = 0;
@@ -238,8 +237,8 @@ NeighborList build_neighbor_list(const CellGrid<Dim>& grid, std::span<const Vec<
         {
             const Index self = skip_self_offset >= 0 ? q + skip_self_offset : -1;
             // Straight into the share while all candidates fit (the usual case), else into
-            // `found` and from there into the share's end and the overflow blocks. Collected
-            // and copied every time, the copy was 1.5 % of the 2D dam break's run (session 13).
+            // `found` and from there into the share's end and the overflow blocks: collecting
+            // into `found` every time would add a copy of every entry of the list.
             bool direct = false;
             const Index k =
                 grid.collect_near_into(queries[static_cast<size_t>(q)], radius, self,

@@ -93,11 +93,11 @@ public:
     /// Appends to `out` every binned point j != skip with |x - x_j| < radius (radius <= cell
     /// size), in the order for_each_near visits them, and returns how many. The list builder's
     /// fast path: every candidate is written and the count advanced by the test's outcome, with
-    /// no branch on it (a third of the candidates pass, irregularly, and the branch of
-    /// for_each_near mispredicted at that rate; docs/benchmarks.md, session 11). `out` grows
-    /// to hold all candidates of the 3^Dim cells before the loop. Its cell walk repeats
-    /// for_each_near's on purpose: built on a shared helper returning the runs, the neighbour
-    /// phase took 1.62 s instead of 1.10 s on the headline (session 11).
+    /// no branch on it (a third of the candidates pass, irregularly, so a branch on the test, as
+    /// in for_each_near, is mispredicted at about that rate). `out` grows to hold all candidates
+    /// of the 3^Dim cells before the loop. Its cell walk repeats for_each_near's on purpose:
+    /// built on a shared helper returning the cells' runs, the neighbour phase is markedly
+    /// slower.
     Index collect_near(const Vec<Dim>& x, Real radius, Index skip,
                        std::vector<std::int32_t>& out) const
     {

@@ -15,9 +15,9 @@ template <class T> void permute_range(std::vector<T>& v, Index begin, std::span<
     // Element-wise, so the threads change nothing but the speed (small slices serial: waking
     // the team would cost more, see core/threads.hpp).
     const auto n = static_cast<std::ptrdiff_t>(order.size());
-    // Not value-initialised (every entry is written below): a std::vector's zero-fill of each
-    // field was a serial memset on the main thread at every re-sort, while the other threads
-    // waited (docs/benchmarks.md, session 11).
+    // Not value-initialised (every entry is written below): a std::vector would zero-fill each
+    // field in a serial memset on the calling thread at every re-sort, while the other threads
+    // wait.
     const auto tmp = std::make_unique_for_overwrite<T[]>(order.size());
 #pragma omp parallel for schedule(static) if (n >= parallel_min_work())
     for (std::ptrdiff_t a = 0; a < n; ++a)

@@ -33,8 +33,9 @@ Index free_unanchored_groups(const AnchorGraph& graph, std::span<const std::uint
     //     halve paths with plain atomic stores, which only point a node further up its own tree
     //     (Anderson and Woll 1991; Jayanti and Tarjan 2016).
     // The groups, the only result, do not depend on the thread count or the order of the
-    // unions. (A union of every pair, as before, was 3.8 % of the 2D headline run: one
-    // compare-and-swap per particle and two finds per pair; docs/benchmarks.md, session 13.)
+    // unions. (A union of every pair instead costs two finds per pair and a compare-and-swap
+    // per particle, a visible part of a 2D run; steps 1 and 2 leave the union-find only the pairs
+    // of the trees other than the largest.)
     const Index nf = graph.n_fluid, n = graph.n_fluid + graph.n_wall;
     const auto& fluid_neighbors_ = graph.fluid_lists;
     const auto& fluid_wall_pairs_ = graph.fluid_wall_pairs;

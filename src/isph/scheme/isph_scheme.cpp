@@ -234,7 +234,7 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     grid_.bin(std::span<const Vec<Dim>>(ps.position.data(), us(ps.size())));
     // The old lists are stale once the fluid block is re-sorted: the new ones are built in
     // their storage, so that a rebuild adds no second copy of the lists to the run's memory
-    // peak (docs/benchmarks.md, "What each change bought", session 7).
+    // peak.
     fluid_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.position.data(), us(ps.n_fluid)), kernel_.support(), 0,
         std::move(fluid_neighbors_));
@@ -407,9 +407,8 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
         std::vector<Index> slot;
         // Dynamic: wet markers (the work) cluster in one part of the wall block; a static split
         // left one thread with most of them (each marker's result is its own, so the bits do
-        // not depend on the schedule). Chunks of 128: with 32, two threads' chunks shared the
-        // cache lines of the one-byte wall_known_ flags (2D flume, dp 0.0025 m, 2 threads: the
-        // phase 78 -> 73 ms; docs/benchmarks.md, session 14).
+        // not depend on the schedule). Chunks of 128: with 32, two threads' chunks share the
+        // cache lines of the one-byte wall_known_ flags, which slows the phase.
 #pragma omp for schedule(dynamic, 128)
         for (Index k = 0; k < ps.n_wall; ++k)
         {
@@ -880,7 +879,7 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
         }
     }
     // The marker weights live on in the wall rows; released so that they do not add to the
-    // memory peak of the solve (docs/benchmarks.md, "What each change bought", session 7).
+    // memory peak of the solve.
     marker_weights_ = std::vector<Real>();
 }
 
@@ -917,13 +916,12 @@ template <class WarmStart>
 linsolve::SolverReport IsphScheme<Dim>::solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
                                                               WarmStart&& warm_start)
 {
-    // The AMG set-up costs about nine BiCGSTAB iterations (2D dam break after the impact, 2
-    // threads: 12.2 ms against 1.3 ms) and the PPE changes little from one
-    // step to the next: the hierarchy is kept for up to amg_reuse_steps solves, its finest level
-    // re-pointed to the new matrix and its prolongator's rows carried to the new unknowns by
-    // particle id (docs/linsolve.md, "Reuse across steps"). Every decision depends only on the
-    // run's state, so results are thread-count independent; a checkpoint holds the kept
-    // hierarchy (preconditioner_view), so a restart is exact.
+    // The AMG set-up costs about nine BiCGSTAB iterations (docs/linsolve.md, "Reuse across
+    // steps") and the PPE changes little from one step to the next: the hierarchy is kept for up to
+    // amg_reuse_steps solves, its finest level re-pointed to the new matrix and its prolongator's
+    // rows carried to the new unknowns by particle id (docs/linsolve.md, "Reuse across steps").
+    // Every decision depends only on the run's state, so results are thread-count independent; a
+    // checkpoint holds the kept hierarchy (preconditioner_view), so a restart is exact.
     const Index n = ps.size(), m = ppe_matrix().rows();
     const auto start = std::chrono::steady_clock::now();
     bool fresh = !amg_ || amg_rebuild_next_;

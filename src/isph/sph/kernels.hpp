@@ -76,7 +76,7 @@ public:
 
     /// (dW/dr) / r, the factor of the gradient (finite at r -> 0 for both kernels). Written
     /// without dividing by r where the kernel allows it: the pair loops evaluate it for every
-    /// neighbour, and three divisions per pair were a measurable share of them (session 11).
+    /// neighbour, and three divisions per pair are a measurable share of them.
     Real derivative_over_r(Real r) const
     {
         if (r >= support_)
