@@ -75,7 +75,7 @@ def main():
     for dp in [float(x) for x in a.spacings.split(",")]:
         out = os.path.join(a.out, f"dp{dp:g}")
         if not os.path.exists(os.path.join(out, "summary.json")):
-            args = [a.isph, "run", CASE, "--out", out, "--threads", str(a.threads), "--quiet",
+            args = [a.isph, "run", CASE, "--out", out, "--threads", str(a.threads), "--quiet", "--overwrite",
                     "--set", f"particles.spacing={dp}", "--set", "output.vtk_interval=0.1"]
             for s in a.set:
                 args += ["--set", s]

@@ -70,6 +70,8 @@ def run_member(isph, case, out, spacing, cfl, seed, threads, end_time, extra, pi
         latest = os.path.join(out, "checkpoints", "latest")
         if os.path.exists(latest):
             args += ["--restart", latest]
+        else:
+            args += ["--overwrite"]  # a member killed before its first checkpoint runs afresh
         start = time.time()
         r = subprocess.run(args, capture_output=True, text=True)
         if r.returncode != 0:

@@ -57,7 +57,7 @@ def sh(cmd, cwd=None):
 
 
 def isph_run(isph, case_file, dp, end, precond, outdir, threads, env, dump_dir=None):
-    cmd = [isph, "run", case_file, "--out", outdir, "--quiet", "--threads", str(threads),
+    cmd = [isph, "run", case_file, "--out", outdir, "--quiet", "--overwrite", "--threads", str(threads),
            "--set", f"particles.spacing={dp}", "--set", f"case.end_time={end}",
            "--set", f"ppe.preconditioner={precond}", "--set", "output.vtk_interval=1000"]
     e = dict(env)

@@ -13,6 +13,6 @@ bash "$root/scripts/build.sh" "$root/build"
 case_file="${ISPH_MAIN_CASE:-$root/examples/nakao2011/flume_2d.toml}"
 name="$(basename "$case_file" .toml)"
 out="$root/out/$name"
-"$root/build/isph" run "$case_file" --out "$out"
+"$root/build/isph" run "$case_file" --out "$out" --overwrite
 /usr/bin/python3 "$root/tools/plot_run.py" "$out"
 echo "isph: summary in $out/summary.json, figures in $out/figures/"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build isph and pass all its tests: the Release build runs every test (unit, physics,
 # regression); a second build with AddressSanitizer + UndefinedBehaviorSanitizer runs the unit,
-# regression and (all but the seven longest) physics tests. Installs missing Debian packages
+# regression and (all but the longest) physics tests. Installs missing Debian packages
 # first. Idempotent.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

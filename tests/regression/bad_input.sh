@@ -36,6 +36,20 @@ name = "block"\
 box = { min = [3.0, 0.1], max = [3.2, 0.3] }\
 side = "outside"'
 expect too_large       "particles.spacing': the case needs about" 's/^spacing = 0.01/spacing = 0.00005/'
+expect wall_layers     "wall_layers.toml:31: key 'boundary.wall_layers': boundary.wall_layers = 1 does not fill the kernel support" 's/^wall_layers = 3/wall_layers = 1/'
+expect probe_in_solid  "probe_in_solid.toml:47: key 'probe\[0\].position': probe 'P_bottom' at (-0.01, 0.05) lies 0.01 m inside the solid of wall 'tank'" 's/^position = \[0.0, 0.05\]/position = [-0.01, 0.05]/'
+expect thin_wall       "key 'wall\[1\]': obstacle 'plate' is about 0.00[0-9]* m thick, thinner than the particle spacing dp = 0.01 m" '$a\
+\
+[[wall]]\
+name = "plate"\
+box = { min = [1.0, 0.0], max = [1.005, 0.3] }\
+side = "outside"'
+expect bow_tie         "key 'wall\[1\].polygon': the polygon edges 0 and 2 .* intersect" '$a\
+\
+[[wall]]\
+name = "bow"\
+polygon = [[1.0, 0.1], [1.2, 0.3], [1.2, 0.1], [1.0, 0.3]]\
+side = "outside"'
 # The line numbers above are those of the seed case file; the key must be named in every case.
 for f in "$out"/*.log; do grep -q "\.toml" "$f" || { echo "FAIL: no file name in $f"; fail=1; }; done
 # An output folder that cannot be created is bad input too (exit 2, naming --out and the path).
@@ -61,6 +75,11 @@ cli unknown_command "unknown command 'frobnicate': the commands are run, check" 
 cli missing_case "case is required" run
 cli unknown_option "not expected: --frob" run --frob "$src/cases/dambreak_2d.toml"
 "$isph" --help > /dev/null 2>&1 || { echo "FAIL: --help exit $?"; fail=1; }
+# More threads than cores: a warning, not a refusal.
+"$isph" run "$src/cases/dambreak_2d.toml" --out "$out/threads" --quiet --threads 64 --set case.end_time=0.005 \
+  > "$out/threads.log" 2>&1 && grep -q "warning: --threads 64 is more than the" "$out/threads.log" \
+  && echo "ok   --threads 64: $(head -1 "$out/threads.log")" \
+  || { echo "FAIL: --threads 64: $(cat "$out/threads.log")"; fail=1; }
 # A valid run writes outputs that a third-party reader (VTK) opens.
 sed -e 's/^end_time = 0.5/end_time = 0.02/' "$src/cases/dambreak_2d.toml" > "$out/short.toml"
 "$isph" run "$out/short.toml" --out "$out/short" --quiet || { echo "FAIL: short run"; fail=1; }

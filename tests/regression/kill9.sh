@@ -18,7 +18,8 @@ source "$src/tests/regression/lib/complete.bash"
 run="$out/killed"
 for k in $(seq 1 "$kills"); do
   args=("${common[@]}")
-  [ -s "$run/checkpoints/latest" ] && args+=(--restart "$run/checkpoints/latest")
+  # Killed before its first checkpoint: the folder holds a partial run, begun afresh.
+  if [ -s "$run/checkpoints/latest" ]; then args+=(--restart "$run/checkpoints/latest"); else args+=(--overwrite); fi
   "$isph" run "$case_file" --out "$run" "${args[@]}" 2> "$out/kill_$k.log" &
   pid=$!
   ms=$((800 + RANDOM % 2400)) # 0.8 .. 3.2 s: start-up, steps, frames and checkpoints alike
@@ -32,7 +33,7 @@ for k in $(seq 1 "$kills"); do
   fi
 done
 args=("${common[@]}")
-[ -s "$run/checkpoints/latest" ] && args+=(--restart "$run/checkpoints/latest")
+if [ -s "$run/checkpoints/latest" ]; then args+=(--restart "$run/checkpoints/latest"); else args+=(--overwrite); fi
 "$isph" run "$case_file" --out "$run" "${args[@]}" || { echo "FAIL: the final restart"; exit 1; }
 [ -z "$(find "$run" -name '.*.tmp.*')" ] || { echo "FAIL: temporaries left after a complete run"; fail=1; }
 for f in series.csv gauges.csv probes.csv particles.pvd; do

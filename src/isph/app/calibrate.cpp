@@ -126,8 +126,11 @@ public:
                          o_.param.c_str(), format_value(value).c_str(), checkpoint.c_str());
         }
         else
+        {
+            run.overwrite = true; // the calibration's own folder, run afresh
             std::fprintf(stderr, "isph calibrate: run %d: %s = %s ...\n", t.run, o_.param.c_str(),
                          format_value(value).c_str());
+        }
         const auto start = std::chrono::steady_clock::now();
         try
         {

@@ -11,12 +11,15 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <omp.h>
+
 #include <cstdio>
 
 int main(int argc, char** argv)
 {
     using namespace isph;
     app::keep_freed_memory_in_process();
+    app::install_out_of_memory_handler();
     CLI::App cli{"isph: stabilised incompressible SPH (Asai et al. 2012) with virtual-marker "
                  "walls, for tsunami bores on bridge girders"};
     cli.require_subcommand(1);
@@ -38,6 +41,10 @@ int main(int argc, char** argv)
     bool skip_memory_check = false;
     run->add_flag("--skip-memory-check", skip_memory_check,
                   "run even if the memory estimate exceeds the memory available");
+    bool overwrite = false;
+    run->add_flag("--overwrite", overwrite,
+                  "clear a non-empty output folder of an earlier run first (without it such a "
+                  "folder is refused)");
     std::string restart;
     run->add_option("--restart", restart,
                     "continue from a checkpoint: a file, or DIR/checkpoints/latest");
@@ -101,6 +108,13 @@ int main(int argc, char** argv)
         }
         return cli.exit(e) == 0 ? 0 : 2;
     }
+    // More threads than cores only wait for each other at every barrier (docs/running.md,
+    // "Threads"): said, not refused, as a container may report fewer cores than it may use.
+    if (threads > omp_get_num_procs())
+        std::fprintf(stderr,
+                     "isph: warning: --threads %d is more than the %d cores this process may "
+                     "use; the run will be slower than with %d\n",
+                     threads, omp_get_num_procs(), omp_get_num_procs());
     try
     {
         if (*calibrate)
@@ -122,16 +136,7 @@ int main(int argc, char** argv)
             options.quiet = quiet;
             options.restart = restart;
             options.skip_memory_check = skip_memory_check;
-            // The output folder is part of the input: refuse an impossible one before any work.
-            const std::string out = out_dir.empty() ? "out/" + config.name : out_dir;
-            try
-            {
-                io::make_directories(out);
-            }
-            catch (const Error& e)
-            {
-                throw InputError("--out", 0, "", e.what());
-            }
+            options.overwrite = overwrite;
             app::run_case(config, options);
             std::fprintf(stderr, "isph: run '%s' finished; results in %s\n", config.name.c_str(),
                          (out_dir.empty() ? "out/" + config.name : out_dir).c_str());
@@ -153,7 +158,7 @@ int main(int argc, char** argv)
                         config.dimensions == 2 ? " per metre of width" : "");
             std::printf("  time step         %g s (%s)\n", estimate.dt,
                         config.dt ? "fixed" : "adaptive, at rest");
-            std::printf("  steps (estimate)  %ld\n", estimate.steps_estimate);
+            std::printf("  steps (estimate)  %.15g\n", estimate.steps_estimate);
             std::printf("  memory (estimate) %.1f MB\n", estimate.memory_bytes / 1e6);
             if (estimate.available_bytes)
                 std::printf("  memory available  %.1f MB\n", *estimate.available_bytes / 1e6);

@@ -7,10 +7,15 @@
 namespace isph::app
 {
 
-/// Memory this process can still use, in bytes: the smaller of the kernel's MemAvailable
-/// (/proc/meminfo) and the room left under a cgroup limit (v2 memory.max, v1
-/// memory.limit_in_bytes). Empty when neither can be read (not Linux).
+/// Memory this process can still use, in bytes: the smallest of the kernel's MemAvailable
+/// (/proc/meminfo), the room left under a cgroup limit (v2 memory.max, v1
+/// memory.limit_in_bytes) and the room left under an address-space limit (ulimit -v, less the
+/// process's VmSize). Empty when none can be read (not Linux).
 std::optional<double> available_memory_bytes();
+
+/// A failed allocation anywhere (also inside an OpenMP region) prints a message naming the
+/// address-space limit, if any, and exits with status 4 (docs/running.md).
+void install_out_of_memory_handler();
 
 /// Makes the C allocator keep freed memory for reuse instead of handing it back to the kernel
 /// (glibc: no mmap for large blocks, no trimming of the heap). Every time step rebuilds the

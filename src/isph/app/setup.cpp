@@ -63,15 +63,25 @@ std::unique_ptr<geometry::Shape<Dim>> make_shape(const std::optional<io::BoxSpec
         return geometry::make_box<Dim>(vec_from<Dim>(box->min), vec_from<Dim>(box->max));
     if (!polygon)
         throw InputError(src.file, src.line, src.key, "needs a box or a polygon");
-    if constexpr (Dim == 2)
-        return geometry::make_polygon(polygon->vertices);
-    else
-    {
+    if constexpr (Dim == 3)
         if (!polygon->extruded)
             throw InputError(src.file, src.line, src.key + ".extrude",
                              "a polygon in 3D needs extrude = { axis = \"y\", from, to }");
-        return geometry::make_extruded_polygon(polygon->vertices, polygon->extrude_from,
-                                               polygon->extrude_to);
+    // The geometry's own refusals (crossing edges, zero area, repeated vertices) know no case
+    // file: name the file, line and key here.
+    try
+    {
+        if constexpr (Dim == 2)
+            return geometry::make_polygon(polygon->vertices);
+        else
+            return geometry::make_extruded_polygon(polygon->vertices, polygon->extrude_from,
+                                                   polygon->extrude_to);
+    }
+    catch (const InputError& e)
+    {
+        if (!e.file().empty())
+            throw;
+        throw InputError(src.file, src.line, src.key + ".polygon", e.what());
     }
 }
 
@@ -121,6 +131,46 @@ template <int Dim> void check_inside_domain(const io::CaseConfig& config, const 
                                          p.name, point_string<Dim>(x),
                                          point_string<Dim>(s.domain_lo),
                                          point_string<Dim>(s.domain_hi)));
+        // A point probe in a wall's solid reads the wall particles' extrapolated pressure, never
+        // the water's (a wall probe, `wall = NAME`, sits on its wall's surface by design).
+        if (!p.wall.empty())
+            continue;
+        for (std::size_t w = 0; w < config.walls.size(); ++w)
+        {
+            const Real sd = s.wall_shapes[w]->closest(x).signed_distance;
+            const Real depth = s.wall_fluid_inside[w] ? sd : -sd;
+            if (depth > 1e-9 * config.spacing)
+                throw InputError(p.source.file, p.position_line, p.source.key + ".position",
+                                 fmt::format("probe '{}' at {} lies {:.4g} m inside the solid of "
+                                             "wall '{}'; a probe must lie in the fluid (or name "
+                                             "the wall with wall = \"{}\" to read its surface)",
+                                             p.name, point_string<Dim>(x), depth,
+                                             config.walls[w].name, config.walls[w].name));
+        }
+    }
+    // An obstacle thinner than the spacing holds no layer of wall particles, and the water
+    // flows through it. Sampled at dp / 4 (the thickness is known to about dp / 4).
+    for (std::size_t w = 0; w < config.walls.size(); ++w)
+    {
+        if (s.wall_fluid_inside[w])
+            continue; // a container's layers lie outside its shape: wall_layers * dp thick
+        const Real dp = config.spacing;
+        const Real half = geometry::interior_depth<Dim>(*s.wall_shapes[w], 0.25 * dp, 0.5 * dp);
+        if (half < 0.5 * dp - 0.25 * dp * std::sqrt(Real(Dim)) / 2)
+        {
+            // The message's thickness from a finer sampling (a thin solid is small to sample).
+            const Real thick = 2 * geometry::interior_depth<Dim>(*s.wall_shapes[w], dp / 64, dp);
+            const auto& src = config.walls[w].source;
+            throw InputError(src.file, src.line, src.key,
+                             fmt::format("obstacle '{}' is about {:.2g} m thick, thinner than the "
+                                         "particle spacing dp = {:g} m: no layer of wall "
+                                         "particles fits in it and the water would flow "
+                                         "through; make it at least dp thick (better {:g} m, "
+                                         "2 * wall_layers * dp, so that the fluid on its two "
+                                         "sides never interacts)",
+                                         config.walls[w].name, thick, dp,
+                                         2 * config.wall_layers * dp));
+        }
     }
     // An obstacle (side = "outside") must overlap a container's interior, if there is one.
     std::vector<std::pair<Vec<Dim>, Vec<Dim>>> containers;
@@ -516,42 +566,65 @@ Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x
 }
 
 template <int Dim>
-long count_particles_inside_walls(const Setup<Dim>& setup, const particles::ParticleSet<Dim>& ps)
+WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
+                                             const particles::ParticleSet<Dim>& ps, Real leak_depth)
 {
     // A closest-point query per particle and wall shape: the largest serial part of the
-    // measurement (3 % of a 2-thread flume run; docs/benchmarks.md, session 11). The count is
-    // an integer sum, so the threads do not change it.
-    long count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : count) if (ps.n_fluid >= 4096)
-    for (Index i = 0; i < ps.n_fluid; ++i)
+    // measurement when it ran on one thread. The counts are integer sums, so the threads do
+    // not change them.
+    const std::size_t walls = setup.wall_shapes.size();
+    long inside = 0;
+    std::vector<long> leaked(walls, 0);
+#pragma omp parallel if (ps.n_fluid >= 4096)
     {
-        const auto& x = ps.position[static_cast<std::size_t>(i)];
-        for (std::size_t w = 0; w < setup.wall_shapes.size(); ++w)
+        std::vector<long> mine(walls, 0);
+#pragma omp for schedule(static) reduction(+ : inside)
+        for (Index i = 0; i < ps.n_fluid; ++i)
         {
-            if (setup.bodies[w].removed)
-                continue;
-            const Real sd = setup.wall_shapes[w]->closest(x).signed_distance;
-            const bool inside_solid = setup.wall_fluid_inside[w] ? sd > 0 : sd < 0;
-            if (inside_solid)
+            const auto& x = ps.position[static_cast<std::size_t>(i)];
+            for (std::size_t w = 0; w < walls; ++w)
             {
-                // An open-top container does not hold particles above its top.
-                Vec<Dim> lo, hi;
-                setup.wall_shapes[w]->bounds(lo, hi);
-                if (setup.wall_fluid_inside[w] && x[Dim - 1] > hi[Dim - 1])
+                if (setup.bodies[w].removed)
                     continue;
-                ++count;
-                break;
+                const Real sd = setup.wall_shapes[w]->closest(x).signed_distance;
+                const Real depth = setup.wall_fluid_inside[w] ? sd : -sd;
+                if (depth > 0)
+                {
+                    // An open-top container does not hold particles above its top.
+                    Vec<Dim> lo, hi;
+                    setup.wall_shapes[w]->bounds(lo, hi);
+                    if (setup.wall_fluid_inside[w] && x[Dim - 1] > hi[Dim - 1])
+                        continue;
+                    ++inside;
+                    if (depth > leak_depth)
+                        ++mine[w];
+                    break;
+                }
             }
         }
+#pragma omp critical
+        for (std::size_t w = 0; w < walls; ++w)
+            leaked[w] += mine[w];
     }
-    return count;
+    WallPenetration p;
+    p.inside = inside;
+    for (std::size_t w = 0; w < walls; ++w)
+    {
+        p.leaked += leaked[w];
+        if (leaked[w] > 0 &&
+            (p.worst_wall < 0 || leaked[w] > leaked[static_cast<std::size_t>(p.worst_wall)]))
+            p.worst_wall = static_cast<int>(w);
+    }
+    return p;
 }
 
 template Setup<2> build_setup<2>(const io::CaseConfig&);
 template Setup<3> build_setup<3>(const io::CaseConfig&);
 template Real bed_elevation<2>(const Setup<2>&, const io::CaseConfig&, Real, Real, Real);
 template Real bed_elevation<3>(const Setup<3>&, const io::CaseConfig&, Real, Real, Real);
-template long count_particles_inside_walls<2>(const Setup<2>&, const particles::ParticleSet<2>&);
-template long count_particles_inside_walls<3>(const Setup<3>&, const particles::ParticleSet<3>&);
+template WallPenetration count_particles_inside_walls<2>(const Setup<2>&,
+                                                         const particles::ParticleSet<2>&, Real);
+template WallPenetration count_particles_inside_walls<3>(const Setup<3>&,
+                                                         const particles::ParticleSet<3>&, Real);
 
 } // namespace isph::app

@@ -53,8 +53,20 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config);
 template <int Dim>
 Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x, Real y, Real tol);
 
-/// Count fluid particles that lie on the solid side of a wall surface (leaks).
+/// Fluid particles on the solid side of the walls' surfaces.
+struct WallPenetration
+{
+    long inside = 0;     ///< on the solid side of a surface, by any depth
+    long leaked = 0;     ///< deeper than `leak_depth`: among the wall particles, through the wall
+    int worst_wall = -1; ///< the wall holding most of the leaked ones (-1: none)
+};
+
+/// Count the fluid particles on the solid side of a wall surface, and those deeper than
+/// `leak_depth` (m): a particle a fraction of dp across the surface is the wall guard's margin,
+/// one deeper than dp / 2 sits among the wall particles and has leaked.
 template <int Dim>
-long count_particles_inside_walls(const Setup<Dim>& setup, const particles::ParticleSet<Dim>& ps);
+WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
+                                             const particles::ParticleSet<Dim>& ps,
+                                             Real leak_depth);
 
 } // namespace isph::app

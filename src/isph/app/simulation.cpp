@@ -41,6 +41,22 @@ inline size_t us(Index i)
 }
 constexpr Real nan_value = std::numeric_limits<Real>::quiet_NaN();
 
+/// The next output time after `t` on the grid start + k * interval that `next` lies on. An
+/// interval far below the time step (or below the resolution of t) gives the time just past t:
+/// one output per step, never a loop of ~(t - next) / interval additions.
+Real next_output_time(Real next, Real t, Real interval)
+{
+    const Real eps = 1e-9 * interval;
+    if (t - next < 1e3 * interval && next + interval > next)
+    {
+        while (next <= t + eps)
+            next += interval;
+        if (next > t + eps)
+            return next;
+    }
+    return std::nextafter(t + eps, std::numeric_limits<Real>::infinity());
+}
+
 template <int Dim> Vec<Dim> gravity_of(const io::CaseConfig& c)
 {
     Vec<Dim> g;
@@ -218,14 +234,19 @@ public:
         // Temporaries a killed run left (".<name>.tmp.<pid>", never a complete file).
         for (const char* sub : {"", "/vtk", "/checkpoints"})
             io::remove_stale_temporaries(out_ + sub);
-        io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
         const auto wall_start = std::chrono::steady_clock::now();
         wall_start_ = wall_start;
         auto& ps = setup_.ps;
+        // case.resolved.toml is written once the restart (if any) is accepted: a refused one
+        // leaves the folder as the run that wrote the checkpoint left it.
         if (!options_.restart.empty())
+        {
             restore(options_.restart);
+            io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
+        }
         else
         {
+            io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
             open_series(nullptr);
             t_ = config_.start_time;
             // Initial state: neighbours and density for the first measurement.
@@ -304,8 +325,7 @@ public:
                 // kill -9 loses at most the rows of one interval, whatever vtk_interval is.
                 flush_series();
                 slot += omp_get_wtime() - t0;
-                while (next_series_ <= t_ + 1e-9 * config_.series_interval)
-                    next_series_ += config_.series_interval;
+                next_series_ = next_output_time(next_series_, t_, config_.series_interval);
             }
             if (config_.vtk_interval > 0 &&
                 (t_ >= next_vtk_ - 1e-9 * config_.vtk_interval || t_ >= end - 1e-12))
@@ -316,8 +336,7 @@ public:
                 write_forces();
                 flush_series();
                 slot += omp_get_wtime() - t0;
-                while (next_vtk_ <= t_ + 1e-9 * config_.vtk_interval)
-                    next_vtk_ += config_.vtk_interval;
+                next_vtk_ = next_output_time(next_vtk_, t_, config_.vtk_interval);
             }
             const auto now = std::chrono::steady_clock::now();
             const bool by_time = config_.checkpoint_interval > 0 &&
@@ -328,16 +347,15 @@ public:
                     config_.checkpoint_wall_interval;
             const bool stopping = stop_signal() != 0;
             // Written after any step: the checkpoint holds the kept AMG hierarchy, so a restart
-            // continues with the same bits (until session 16 it waited for a step after which
-            // the hierarchy was built afresh, up to ppe.amg_reuse_steps - 1 steps).
+            // continues with the same bits.
             if (by_time || by_wall || stopping)
             {
                 write_forces(); // forces.csv is current at every checkpoint, frames or not
                 write_checkpoint();
                 last_checkpoint_wall_ = now;
-                while (config_.checkpoint_interval > 0 &&
-                       next_checkpoint_ <= t_ + 1e-9 * config_.checkpoint_interval)
-                    next_checkpoint_ += config_.checkpoint_interval;
+                if (config_.checkpoint_interval > 0)
+                    next_checkpoint_ =
+                        next_output_time(next_checkpoint_, t_, config_.checkpoint_interval);
             }
             if (stopping)
             {
@@ -357,7 +375,19 @@ public:
         flush_series();
         if (config_.checkpoint_interval > 0 || config_.checkpoint_wall_interval > 0)
             write_checkpoint(); // the end state, so a longer end_time can continue from it
-        write_summary(steps_, t_, elapsed(wall_start), "completed", "");
+        if (leaked_ > 0)
+        {
+            const std::string reason = fmt::format(
+                "up to {} fluid particle(s) lay more than dp/2 inside {} (walls."
+                "max_fluid_particles_leaked): water leaked through a wall; the loads and levels "
+                "near it are not to be trusted",
+                leaked_, leaked_wall_.empty() ? "a wall" : "wall '" + leaked_wall_ + "'");
+            if (!options_.quiet)
+                std::fprintf(stderr, "isph: warning: %s\n", reason.c_str());
+            write_summary(steps_, t_, elapsed(wall_start), "completed_with_leaks", reason);
+        }
+        else
+            write_summary(steps_, t_, elapsed(wall_start), "completed", "");
     }
 
 private:
@@ -409,6 +439,9 @@ private:
         c.header.fluid = static_cast<std::uint64_t>(ps.n_fluid);
         c.header.wall = static_cast<std::uint64_t>(ps.n_wall);
         c.header.case_hash = io::restart_hash(config_);
+        // The hashed text itself, so that a refused restart names the keys that differ.
+        const std::string restart_case = io::restart_case_toml(config_);
+        c.put("restart_case", std::vector<char>(restart_case.begin(), restart_case.end()));
         auto& mps = const_cast<particles::ParticleSet<Dim>&>(ps);
         int field = 0;
         mps.for_each_particle_field([&](auto& v)
@@ -451,7 +484,7 @@ private:
               std::vector<std::int64_t>{static_cast<std::int64_t>(frame_), ppe_iterations_sum_,
                                         static_cast<std::int64_t>(ppe_iterations_max_),
                                         removed_total_, initial_fluid_, leaks_, collisions_total_,
-                                        ppe_preconditioner_builds_});
+                                        ppe_preconditioner_builds_, leaked_});
         c.put("csv_bytes",
               std::vector<std::int64_t>{series_->bytes_written(), gauges_->bytes_written(),
                                         probes_->bytes_written()});
@@ -535,15 +568,36 @@ private:
                 path, 0, "",
                 fmt::format("checkpoint is {}D, the case is {}D", c.header.dimensions, Dim));
         if (c.header.case_hash != io::restart_hash(config_))
-            throw InputError(path, 0, "",
-                             "the case differs from the one that wrote this checkpoint (restart "
-                             "hash " +
-                                 io::restart_hash(config_) + " against " + c.header.case_hash +
-                                 "); only case.end_time, output.vtk_interval, "
-                                 "output.write_markers, output.checkpoint_*, time.dt, time.cfl, "
-                                 "time.max_dt, time.min_dt, ppe.max_iterations, "
-                                 "ppe.amg_reuse_steps, ppe.amg_reuse_slack and checks.* may "
-                                 "change on a restart (docs/running.md)");
+        {
+            std::string keys;
+            if (c.has("restart_case"))
+            {
+                const auto text = c.get<char>("restart_case");
+                const auto diff = io::differing_keys(std::string(text.begin(), text.end()),
+                                                     io::restart_case_toml(config_));
+                for (size_t k = 0; k < diff.size() && k < 12; ++k)
+                    keys += "\n  " + diff[k];
+                if (diff.size() > 12)
+                    keys += fmt::format("\n  ... and {} more", diff.size() - 12);
+            }
+            throw InputError(
+                path, 0, "",
+                "the case differs from the one that wrote this checkpoint (restart hash " +
+                    io::restart_hash(config_) + " against " + c.header.case_hash +
+                    "); only case.end_time, output.vtk_interval, output.write_markers, "
+                    "output.checkpoint_*, time.dt, time.cfl, time.max_dt, time.min_dt, "
+                    "ppe.max_iterations, ppe.amg_reuse_steps, ppe.amg_reuse_slack and checks.* "
+                    "may change on a restart (docs/running.md)" +
+                    (keys.empty() ? std::string()
+                                  : "; keys that differ (checkpoint -> case):" + keys));
+        }
+        // An end time equal to the checkpoint's (a finished run continued) has nothing to do.
+        if (!(config_.end_time >= c.header.time))
+            throw InputError(config_.end_time_source.file, config_.end_time_source.line,
+                             "case.end_time",
+                             fmt::format("end_time = {:.9g} s is before the checkpoint's time "
+                                         "t = {:.9g} s ({}); give a later end time to continue",
+                                         config_.end_time, c.header.time, path));
         auto& ps = setup_.ps;
         ps.resize(static_cast<Index>(c.header.fluid), static_cast<Index>(c.header.wall));
         int field = 0;
@@ -630,6 +684,7 @@ private:
         // Checkpoints before AMG reuse built the preconditioner at every step.
         ppe_preconditioner_builds_ =
             ct.size() > 7 ? ct[7] : static_cast<std::int64_t>(c.header.step);
+        leaked_ = ct.size() > 8 ? ct[8] : 0; // checkpoints before the leak count
         t_ = c.header.time;
         steps_ = c.header.step;
         const auto bytes = c.get<std::int64_t>("csv_bytes");
@@ -844,7 +899,21 @@ private:
                 values.push_back(load.guard_force[d]);
         }
         force_values_.push_back(values);
-        leaks_ = std::max(leaks_, count_particles_inside_walls<Dim>(setup_, ps));
+        const auto pen = count_particles_inside_walls<Dim>(setup_, ps, 0.5 * config_.spacing);
+        leaks_ = std::max<std::int64_t>(leaks_, pen.inside);
+        if (pen.leaked > leaked_)
+        {
+            if (leaked_ == 0 && !options_.quiet)
+                std::fprintf(stderr,
+                             "\nisph: warning: at t = %.6g s, %ld fluid particle(s) lie more "
+                             "than dp/2 inside wall '%s': the water leaks through a wall (too "
+                             "thin, or too few wall_layers for the flow); the run goes on and "
+                             "summary.json's status says so\n",
+                             t, pen.leaked,
+                             setup_.bodies[static_cast<size_t>(pen.worst_wall)].name.c_str());
+            leaked_ = pen.leaked;
+            leaked_wall_ = setup_.bodies[static_cast<size_t>(pen.worst_wall)].name;
+        }
     }
 
     /// The bed under each gauge (bed_elevation), found again when a wall has been removed.
@@ -1397,7 +1466,8 @@ private:
                      {"final_kg", mass_now},
                      {"relative_change", (mass_now - initial_mass_) / initial_mass_},
                      {"unit", Dim == 2 ? "kg per metre of width" : "kg"}};
-        j["walls"] = {{"max_fluid_particles_inside", leaks_}};
+        j["walls"] = {{"max_fluid_particles_inside", leaks_},
+                      {"max_fluid_particles_leaked", leaked_}};
         j["collisions"] = {{"pairs_total", collisions_total_},
                            {"pairs_per_step", steps_ > 0 ? static_cast<double>(collisions_total_) /
                                                                static_cast<double>(steps_)
@@ -1538,20 +1608,21 @@ private:
     std::int64_t removed_total_ = 0;
     std::int64_t initial_fluid_ = 0;
     Real initial_mass_ = 0;
-    std::int64_t leaks_ = 0;
+    std::int64_t leaks_ = 0;  ///< most fluid particles on a wall's solid side at one sample
+    std::int64_t leaked_ = 0; ///< most deeper than dp / 2 (through the wall) at one sample
+    std::string leaked_wall_; ///< the wall that held most of them (status_reason)
     std::int64_t collisions_total_ = 0; ///< close approaching pairs corrected (docs/theory.md)
     std::chrono::steady_clock::time_point last_progress_;
     LastGood last_good_;
 };
 
-/// The memory model (docs/benchmarks.md, "What each change bought"): a fixed part plus bytes per
-/// fluid and per wall particle, each a per-particle part (the SoA fields and their last-good copy)
-/// and a part per neighbour in a full lattice support (the neighbour list, the PPE row and its AMG
-/// hierarchy; a wall particle carries its marker's list, its PPE row and interpolation weights).
-/// Coefficients fitted to the peak resident memory of 17 runs (2D dam break and flume, 3D dam
-/// break, 1 and 2 threads, 8 800 to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit
-/// columns): with the PPE matrix in single precision on 2026-12-17 (session 8), every run within
-/// 4.7 % of the model; in double precision (session 7's build, the same code path), within 6.1 %.
+/// The memory model (docs/benchmarks.md, "Memory model of `isph check`"): a fixed part plus bytes
+/// per fluid and per wall particle, each a per-particle part (the SoA fields and their last-good
+/// copy) and a part per neighbour in a full lattice support (the neighbour list, the PPE row and
+/// its AMG hierarchy; a wall particle carries its marker's list, its PPE row and interpolation
+/// weights). Coefficients fitted to the peak resident memory of 17 runs (2D dam break and flume, 3D
+/// dam break, 1 and 2 threads, 8 800 to 1 513 000 particles, smoothing ratio 1.3, amg with 32-bit
+/// columns), with the PPE matrix in single precision; the fit's accuracy is in that section.
 struct MemoryModel
 {
     double fixed = 5.0e6;
@@ -1636,7 +1707,7 @@ CaseEstimate estimate_from_setup(const io::CaseConfig& config, const Setup<Dim>&
     e.memory_bytes =
         m.fixed + m.fluid * double(e.fluid_particles) + m.wall * double(e.wall_particles);
     e.available_bytes = available_memory_bytes();
-    e.steps_estimate = static_cast<long>(std::ceil((config.end_time - config.start_time) / e.dt));
+    e.steps_estimate = std::ceil((config.end_time - config.start_time) / e.dt);
     return e;
 }
 
@@ -1689,7 +1760,8 @@ std::string explain_case(const io::CaseConfig& c, const CaseEstimate& e)
         "Case '{}': a {}D incompressible SPH simulation (stabilised ISPH of Asai et al. 2012, "
         "relaxation alpha = {:g}) of water (rho = {:g} kg/m^3, nu = {:g} m^2/s) from t = {:g} s "
         "to {:g} s. {} fluid and {} wall particles at spacing {:g} m, smoothing length h = {:g} m "
-        "({} kernel), {} time step {:g} s (about {} steps). Walls use virtual markers with the "
+        "({} kernel), {} time step {:g} s (about {:.15g} steps). Walls use virtual markers with "
+        "the "
         "slip/no-slip blend: {}. {} gauge(s), {} probe(s). Estimated memory {:.1f} MB.",
         c.name, c.dimensions, c.relaxation, c.density, c.kinematic_viscosity, c.start_time,
         c.end_time, e.fluid_particles, e.wall_particles, c.spacing, e.h, c.kernel,
@@ -1697,8 +1769,62 @@ std::string explain_case(const io::CaseConfig& c, const CaseEstimate& e)
         c.probes.size(), e.memory_bytes / 1e6);
 }
 
+namespace
+{
+/// Create and lock the output folder; a fresh run (no restart) needs it empty, or `overwrite`
+/// and a folder that holds an isph run, which is then cleared. Mixing two runs' rows in one
+/// folder, or an old run's files beside a new run's, would be silent corruption.
+io::FolderLock prepare_output_folder(const std::string& out, const RunOptions& options)
+{
+    if (options.overwrite && !options.restart.empty())
+        throw InputError("--overwrite", 0, "",
+                         "--overwrite clears the output folder and --restart continues in it; "
+                         "give one of them");
+    try
+    {
+        io::make_directories(out);
+    }
+    catch (const Error& e)
+    {
+        throw InputError("--out", 0, "", e.what());
+    }
+    io::FolderLock lock(out);
+    if (!options.restart.empty())
+        return lock;
+    const auto entries = io::folder_entries(out);
+    if (entries.empty())
+        return lock;
+    std::string listed;
+    for (size_t k = 0; k < entries.size() && k < 6; ++k)
+        listed += (k ? ", " : "") + entries[k];
+    if (entries.size() > 6)
+        listed += fmt::format(" and {} more", entries.size() - 6);
+    if (!options.overwrite)
+        throw InputError("--out", 0, "",
+                         fmt::format("output folder {} is not empty ({}); give --overwrite to "
+                                     "clear it, --restart to continue its run, or another --out",
+                                     out, listed));
+    const bool is_run_folder = std::any_of(entries.begin(), entries.end(),
+                                           [](const std::string& n) {
+                                               return n == "case.resolved.toml" ||
+                                                      n == "summary.json" || n == "series.csv";
+                                           });
+    if (!is_run_folder)
+        throw InputError(
+            "--out", 0, "",
+            fmt::format("--overwrite: {} does not hold an isph run (no "
+                        "case.resolved.toml, summary.json or series.csv; it holds {}); "
+                        "isph clears only its own output folders",
+                        out, listed));
+    io::clear_folder(out);
+    return lock;
+}
+} // namespace
+
 void run_case(const io::CaseConfig& config, const RunOptions& options)
 {
+    const std::string out = options.out_dir.empty() ? "out/" + config.name : options.out_dir;
+    const io::FolderLock lock = prepare_output_folder(out, options);
     if (options.threads > 0)
         omp_set_num_threads(options.threads);
     if (!options.skip_memory_check)

@@ -18,6 +18,9 @@ struct RunOptions
     bool quiet = false;  ///< no progress line
     std::string restart; ///< checkpoint file, or checkpoints/ folder or its `latest` file
     bool skip_memory_check = false; ///< run even if the estimate exceeds available memory
+    /// Clear a non-empty output folder first (it must hold an isph run). Without it a fresh run
+    /// (no restart) into a non-empty folder is refused.
+    bool overwrite = false;
 };
 
 /// The run was stopped by SIGINT/SIGTERM after writing a checkpoint (exit status 5).
@@ -37,7 +40,7 @@ struct CaseEstimate
     double particle_mass = 0;
     double memory_bytes = 0;
     std::optional<double> available_bytes; ///< memory available now (empty: unknown)
-    long steps_estimate = 0;
+    double steps_estimate = 0;             ///< a double: end_time / dt can exceed any integer type
 };
 
 /// Build the particles (no time stepping) and estimate counts and memory. Throws InputError for
@@ -52,8 +55,9 @@ void check_memory_fits(const io::CaseConfig& config, const CaseEstimate& estimat
 /// A one-paragraph plain-English summary of the case (`isph explain`).
 std::string explain_case(const io::CaseConfig& config, const CaseEstimate& estimate);
 
-/// Run the case to its end time, writing every output into the output folder. Throws
-/// InputError (bad case, exit 2), RunAborted (exit 3) or Error (I/O, exit 4).
+/// Run the case to its end time, writing every output into the output folder, which the run
+/// locks (io::FolderLock). Throws InputError (bad case; folder in use, not empty without
+/// `overwrite`, or not creatable: exit 2), RunAborted (exit 3) or Error (I/O, exit 4).
 void run_case(const io::CaseConfig& config, const RunOptions& options);
 
 } // namespace isph::app

@@ -3,6 +3,7 @@
 
 #include "isph/core/error.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -133,9 +134,26 @@ std::vector<WallParticle<Dim>> wall_layers(const Shape<Dim>& shape, bool fluid_i
     return walls;
 }
 
+template <int Dim> Real interior_depth(const Shape<Dim>& shape, Real step, Real enough)
+{
+    Vec<Dim> lo, hi;
+    shape.bounds(lo, hi);
+    Real deepest = 0;
+    for_each_lattice_point<Dim>(lo, hi, step,
+                                [&](const Vec<Dim>& x)
+                                {
+                                    if (deepest < enough)
+                                        deepest =
+                                            std::max(deepest, -shape.closest(x).signed_distance);
+                                });
+    return std::min(deepest, enough);
+}
+
 template std::vector<Vec<2>> lattice_points_in_box<2>(const Vec<2>&, const Vec<2>&, Real);
 template std::vector<Vec<3>> lattice_points_in_box<3>(const Vec<3>&, const Vec<3>&, Real);
 template std::vector<WallParticle<2>> wall_layers<2>(const Shape<2>&, bool, bool, int, Real);
 template std::vector<WallParticle<3>> wall_layers<3>(const Shape<3>&, bool, bool, int, Real);
+template Real interior_depth<2>(const Shape<2>&, Real, Real);
+template Real interior_depth<3>(const Shape<3>&, Real, Real);
 
 } // namespace isph::geometry

@@ -40,4 +40,9 @@ template <int Dim>
 std::vector<WallParticle<Dim>> wall_layers(const Shape<Dim>& shape, bool fluid_inside,
                                            bool open_top, int layers, Real dp);
 
+/// Half the thickness of a solid, sampled: the largest depth below the surface of the points of
+/// `shape`'s interior on a lattice of spacing `step`, or `enough` as soon as a point that deep
+/// is found. A solid thinner than the particle spacing holds no layer of wall particles.
+template <int Dim> Real interior_depth(const Shape<Dim>& shape, Real step, Real enough);
+
 } // namespace isph::geometry

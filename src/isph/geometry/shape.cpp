@@ -125,10 +125,22 @@ Polygon2::Polygon2(const std::vector<std::array<Real, 2>>& vertices)
         area2 += c;
         moment += c * (a + b);
     }
-    if (!(std::abs(area2) > 1e-12 * scale * scale))
+    // All vertices on one line: zero area. Otherwise crossing edges are the fault, also where
+    // they cancel the signed area (a symmetric bow-tie).
+    std::size_t far = 1;
+    for (std::size_t i = 2; i < n; ++i)
+        if ((v_[i] - v_[0]).squaredNorm() > (v_[far] - v_[0]).squaredNorm())
+            far = i;
+    bool collinear = true;
+    for (std::size_t i = 1; i < n; ++i)
+        collinear =
+            collinear && std::abs(cross(v_[far] - v_[0], v_[i] - v_[0])) <= 1e-12 * scale * scale;
+    if (collinear)
         throw InputError("polygon: zero area (all " + std::to_string(n) +
                          " vertices are collinear)");
     check_simple(1e-12 * scale * scale);
+    if (!(std::abs(area2) > 1e-12 * scale * scale))
+        throw InputError("polygon: zero area");
     centroid_ = v_[0] + moment / (3 * area2);
     counter_clockwise_ = area2 > 0;
 }

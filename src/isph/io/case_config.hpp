@@ -107,8 +107,9 @@ struct CaseConfig
     // [case]
     std::string name = "case";
     int dimensions = 2;
-    Real start_time = 0; ///< s
-    Real end_time = 1;   ///< s
+    Real start_time = 0;       ///< s
+    Real end_time = 1;         ///< s
+    SourceRef end_time_source; ///< where case.end_time was given (restart message)
 
     // [fluid]
     Real density = 1000.0;                        ///< rho_0, kg/m^3

@@ -7,6 +7,7 @@
 #include "isph/io/case_file.hpp"
 
 #include "isph/core/error.hpp"
+#include "isph/geometry/shape.hpp"
 
 #include <toml++/toml.h>
 
@@ -671,16 +672,21 @@ PolygonSpec read_polygon(const Reader& r, const toml::node& n, const std::string
         lo_z = std::min(lo_z, v[1]);
         hi_z = std::max(hi_z, v[1]);
     }
-    Real twice_area = 0;
-    for (std::size_t i = 0; i < p.vertices.size(); ++i)
-    {
-        const auto& u = p.vertices[i];
-        const auto& w = p.vertices[(i + 1) % p.vertices.size()];
-        twice_area += u[0] * w[1] - w[0] * u[1];
-    }
-    if (!(std::fabs(twice_area) > 1e-12 * (hi_x - lo_x) * (hi_z - lo_z)) || hi_x == lo_x ||
-        hi_z == lo_z)
+    if (hi_x == lo_x || hi_z == lo_z)
         r.fail(&n, key, "the polygon has zero area (its vertices are collinear or repeated)");
+    // The geometry's own test of a simple polygon (no crossing edges, no repeated vertex,
+    // non-zero area), so that `isph check` refuses what the set-up would.
+    try
+    {
+        (void)geometry::make_polygon(p.vertices);
+    }
+    catch (const InputError& e)
+    {
+        std::string what = e.what();
+        if (what.rfind("polygon: ", 0) == 0)
+            what = "the " + what.replace(0, 9, "polygon ");
+        r.fail(&n, key, what);
+    }
     return p;
 }
 
@@ -864,6 +870,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     }
     c.start_time = real(cs, "start_time", at_least(0), "s", 0.0);
     c.end_time = req_real(cs, "end_time", any_number(), "s");
+    c.end_time_source = {file, r.line_of(cs.get("end_time")), "case.end_time"};
     if (!(c.end_time > c.start_time))
         r.fail(cs.get("end_time"), cs.key("end_time"),
                "value " + repr(*cs.get("end_time")) +
@@ -967,6 +974,23 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     const Table bd = section(r, root, "boundary");
     c.slip_ratio = real(bd, "slip_ratio", closed(0, 1), "", 0.8);
     c.wall_layers = integer(bd, "wall_layers", 1, 8, 3);
+    {
+        // The layers must fill the kernel support (radius 2 h for both kernels) below the wall
+        // surface, or a fluid particle at the wall misses part of its neighbourhood
+        // (docs/theory.md, "Set-up: fluid next to walls").
+        const int needed = static_cast<int>(std::ceil(2 * c.smoothing_ratio - 1e-9));
+        if (c.wall_layers < needed)
+        {
+            const bool given = bd.get("wall_layers") != nullptr;
+            r.fail(given ? bd.get("wall_layers") : pa.get("smoothing_ratio"),
+                   given ? bd.key("wall_layers") : pa.key("smoothing_ratio"),
+                   "boundary.wall_layers = " + std::to_string(c.wall_layers) +
+                       " does not fill the kernel support: with particles.smoothing_ratio = " +
+                       plain_number(c.smoothing_ratio) + " the support reaches " +
+                       plain_number(2 * c.smoothing_ratio) + " dp into the wall, so " +
+                       std::to_string(needed) + " to 8 layers are needed");
+        }
+    }
     c.wall_guard = real(bd, "wall_guard", closed(0, 0.5), "dp", CaseConfig{}.wall_guard);
 
     // [[fluid_region]]
@@ -1520,7 +1544,29 @@ std::string resolved_case_toml(const CaseConfig& c)
     return os.str();
 }
 
+namespace
+{
+/// FNV-1a 64-bit hash of a text, as 16 hex digits.
+std::string fnv1a_hex(const std::string& text)
+{
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (const char ch : text)
+    {
+        h ^= static_cast<unsigned char>(ch);
+        h *= 0x100000001b3ULL;
+    }
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+} // namespace
+
 std::string restart_hash(const CaseConfig& config)
+{
+    return fnv1a_hex(restart_case_toml(config));
+}
+
+std::string restart_case_toml(const CaseConfig& config)
 {
     // The keys a restart may change (docs/running.md) are neutralised before hashing.
     CaseConfig c = config;
@@ -1544,20 +1590,68 @@ std::string restart_hash(const CaseConfig& config)
     c.max_speed = 0;
     c.max_density_ratio = 0;
     c.file.clear();
-    return case_hash(c);
+    return resolved_case_toml(c);
+}
+
+namespace
+{
+/// "section.key" -> value of each key line of a resolved-case text, in order of appearance.
+std::vector<std::pair<std::string, std::string>> key_values(const std::string& text)
+{
+    std::vector<std::pair<std::string, std::string>> out;
+    std::map<std::string, int> table_count;
+    std::string section;
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line))
+    {
+        const auto first = line.find_first_not_of(" \t");
+        if (first == std::string::npos || line[first] == '#')
+            continue;
+        if (line.compare(first, 2, "[[") == 0)
+        {
+            const auto name = line.substr(first + 2, line.find("]]") - first - 2);
+            section = name + "[" + std::to_string(table_count[name]++) + "]";
+            continue;
+        }
+        if (line[first] == '[')
+        {
+            section = line.substr(first + 1, line.find(']') - first - 1);
+            continue;
+        }
+        const auto eq = line.find(" = ");
+        if (eq == std::string::npos)
+            continue;
+        out.emplace_back(section + "." + line.substr(first, eq - first), line.substr(eq + 3));
+    }
+    return out;
+}
+} // namespace
+
+std::vector<std::string> differing_keys(const std::string& before, const std::string& after)
+{
+    const auto a = key_values(before);
+    const auto b = key_values(after);
+    const std::map<std::string, std::string> bm(b.begin(), b.end());
+    const std::map<std::string, std::string> am(a.begin(), a.end());
+    std::vector<std::string> out;
+    for (const auto& [key, value] : a)
+    {
+        const auto it = bm.find(key);
+        if (it == bm.end())
+            out.push_back(key + ": " + value + " -> (absent)");
+        else if (it->second != value)
+            out.push_back(key + ": " + value + " -> " + it->second);
+    }
+    for (const auto& [key, value] : b)
+        if (!am.count(key))
+            out.push_back(key + ": (absent) -> " + value);
+    return out;
 }
 
 std::string case_hash(const CaseConfig& config)
 {
-    std::uint64_t h = 0xcbf29ce484222325ULL; // FNV-1a 64-bit
-    for (const char ch : resolved_case_toml(config))
-    {
-        h ^= static_cast<unsigned char>(ch);
-        h *= 0x100000001b3ULL;
-    }
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-    return buf;
+    return fnv1a_hex(resolved_case_toml(config));
 }
 
 } // namespace isph::io

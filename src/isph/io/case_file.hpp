@@ -31,4 +31,13 @@ std::string case_hash(const CaseConfig& config);
 /// same restart hash.
 std::string restart_hash(const CaseConfig& config);
 
+/// The resolved case with those keys neutralised: the text restart_hash hashes. A checkpoint
+/// stores it, so that a refused restart can name the keys that differ.
+std::string restart_case_toml(const CaseConfig& config);
+
+/// The keys whose values differ between two resolved-case texts, as "section.key" ("wall[2].box"
+/// for the third [[wall]]), each with both values: "case.name: \"a\" -> \"b\"". Keys present in
+/// only one text show "(absent)" for the other. Comment lines are ignored.
+std::vector<std::string> differing_keys(const std::string& before, const std::string& after);
+
 } // namespace isph::io

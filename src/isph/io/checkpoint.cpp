@@ -75,9 +75,8 @@ private:
 void Checkpoint::write(const std::string& path) const
 {
     // The file is written as a sequence of parts (the small headers, and the blobs in place),
-    // not assembled in one string: at a million particles that string was one more copy of the
-    // whole state, grown by doubling, at the run's memory peak (docs/benchmarks.md, "What each
-    // change bought", session 7).
+    // not assembled in one string: at a million particles that string would be one more copy of
+    // the whole state, grown by doubling, at the run's memory peak.
     std::vector<std::string> heads; // header, then each blob's name and size
     heads.reserve(blobs_.size() + 2);
     std::string head(magic, sizeof(magic));
@@ -155,6 +154,10 @@ Checkpoint Checkpoint::read(const std::string& path)
     const auto checksum = r.take<std::uint64_t>();
     if (checksum != fnv1a(bytes.data(), body))
         throw InputError(path, 0, "", "corrupt checkpoint (checksum mismatch)");
+    if (r.position() != bytes.size())
+        throw InputError(path, 0, "",
+                         "corrupt checkpoint (" + std::to_string(bytes.size() - r.position()) +
+                             " bytes after its checksum; a checkpoint ends at its checksum)");
     return c;
 }
 

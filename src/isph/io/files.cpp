@@ -3,6 +3,7 @@
 
 #include "isph/core/error.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <system_error>
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace isph::io
@@ -133,6 +135,75 @@ void make_directories(const std::string& path)
     // create_directories reports success when the path exists as a regular file.
     if (!std::filesystem::is_directory(path, ec))
         throw Error("cannot create directory " + path + ": exists and is not a directory");
+}
+
+FolderLock::FolderLock(const std::string& folder)
+{
+    const std::string path = folder + "/.lock";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+        throw Error("cannot open " + path + ": " + errno_message(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0)
+    {
+        const int err = errno;
+        char buf[32] = {};
+        const auto n = ::pread(fd_, buf, sizeof buf - 1, 0);
+        std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+        while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' '))
+            pid.pop_back();
+        ::close(fd_);
+        fd_ = -1;
+        if (err == EWOULDBLOCK)
+            throw InputError("--out", 0, "",
+                             "output folder " + folder + " is in use by another isph run" +
+                                 (pid.empty() ? std::string() : " (process " + pid + ")") +
+                                 "; wait for it to end or give another --out");
+        throw Error("cannot lock " + path + ": " + errno_message(err));
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    // The id only names the holder in a refused second run's message: a failed write leaves the
+    // lock held all the same.
+    [[maybe_unused]] const bool written =
+        ::ftruncate(fd_, 0) == 0 &&
+        ::pwrite(fd_, pid.data(), pid.size(), 0) == static_cast<ssize_t>(pid.size());
+}
+
+FolderLock::~FolderLock()
+{
+    if (fd_ >= 0)
+        ::close(fd_); // releases the flock
+}
+
+std::vector<std::string> folder_entries(const std::string& folder)
+{
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(folder, ec))
+    {
+        const std::string name = e.path().filename().string();
+        if (name != ".lock" && !is_temporary_name(name))
+            names.push_back(name);
+    }
+    if (ec)
+        throw Error("cannot list " + folder + ": " + ec.message());
+    std::sort(names.begin(), names.end());
+    return names;
+}
+
+void clear_folder(const std::string& folder)
+{
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(folder, ec))
+    {
+        if (e.path().filename() == ".lock")
+            continue;
+        std::error_code rm;
+        std::filesystem::remove_all(e.path(), rm);
+        if (rm)
+            throw Error("cannot remove " + e.path().string() + ": " + rm.message());
+    }
+    if (ec)
+        throw Error("cannot list " + folder + ": " + ec.message());
 }
 
 std::string format_number(double value)

@@ -30,6 +30,32 @@ int remove_stale_temporaries(const std::string& folder);
 /// An empty path (the current folder) is a no-op.
 void make_directories(const std::string& path);
 
+/// An exclusive lock on an output folder, held while the object lives: an advisory flock(2) on
+/// FOLDER/.lock, which holds the owner's process id. The kernel releases it when the process
+/// ends, however it ends (kill -9 included), so a lock is never left stale.
+class FolderLock
+{
+public:
+    /// Lock `folder` (which must exist). Throws isph::InputError (key "--out") naming the folder
+    /// and the process id of the run holding it if another process holds the lock.
+    explicit FolderLock(const std::string& folder);
+    ~FolderLock();
+    FolderLock(FolderLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+    FolderLock(const FolderLock&) = delete;
+    FolderLock& operator=(const FolderLock&) = delete;
+    FolderLock& operator=(FolderLock&&) = delete;
+
+private:
+    int fd_ = -1;
+};
+
+/// The names in `folder` (not recursive, sorted), without the lock file and the temporaries.
+std::vector<std::string> folder_entries(const std::string& folder);
+
+/// Delete everything in `folder` except its lock file. Throws isph::Error naming what could
+/// not be removed.
+void clear_folder(const std::string& folder);
+
 /// A number as printf "%.9g" in the C locale; NaN is "nan", infinities "inf" / "-inf".
 std::string format_number(double value);
 

@@ -158,6 +158,8 @@ TEST(GeometryShape, InvalidPolygonsThrow)
     expect_input_error([] { make_polygon({{0, 0}, {1, 0}}); }, "at least 3 vertices");
     expect_input_error([] { make_polygon({{0, 0}, {1, 1}, {2, 2}}); }, "zero area");
     expect_input_error([] { make_polygon({{0, 0}, {2, 2}, {2, 0}, {0, 1}}); }, "intersect");
+    // A symmetric bow-tie has zero signed area: its crossing edges are the fault named.
+    expect_input_error([] { make_polygon({{0, 0}, {1, 1}, {1, 0}, {0, 1}}); }, "intersect");
     expect_input_error([] { make_polygon({{0, 0}, {1, 0}, {1, 1}, {0, 0}}); }, "coincide");
     expect_input_error([] { make_polygon({{0, 0}, {2, 0}, {1, 0}, {1, 1}}); }, "overlap");
     // A vertex touching a non-adjacent edge.

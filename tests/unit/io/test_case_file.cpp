@@ -949,6 +949,18 @@ TEST(CaseFileError, ShapeAndSideRules)
                     "polygon = [[1.0, 0.0], [1.1, 0.0], [1.2, 0.0]]");
         EXPECT_TRUE(has(error_of(text), "zero area"));
     }
+    {
+        // A symmetric bow-tie: zero signed area, but the fault is its crossing edges, and the
+        // message names the file, line and key.
+        const std::string text =
+            replace(dambreak, "polygon = [[1.0, 0.0], [1.1, 0.0], [1.1, 0.1], [1.0, 0.1]]",
+                    "polygon = [[1.0, 0.0], [1.1, 0.1], [1.1, 0.0], [1.0, 0.1]]");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "polygon"), "wall[1].polygon");
+        EXPECT_TRUE(has(e, "edges 0 and 2")) << e.what();
+        EXPECT_TRUE(has(e, "intersect; the polygon must be simple")) << e.what();
+        EXPECT_FALSE(has(e, "zero area")) << e.what();
+    }
 }
 
 // ---- overrides ----

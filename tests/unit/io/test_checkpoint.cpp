@@ -86,6 +86,8 @@ TEST(Checkpoint, RefusesBrokenFiles)
     std::string flipped = good;
     flipped[flipped.size() / 2] ^= 0x5a;
     EXPECT_NE(message(flipped).find("checksum"), std::string::npos);
+    // Bytes appended after the checksum (a concatenated or half-overwritten file) are refused.
+    EXPECT_NE(message(good + "garbage").find("7 bytes after its checksum"), std::string::npos);
     EXPECT_NE(message("[case]\nname = \"x\"\n").find("not an isph checkpoint"), std::string::npos);
     std::string other = good;
     other[8] = 7; // format version field (little-endian u32 after the 8-byte magic)
