@@ -5,7 +5,8 @@
 # G1 after it; the tank's load has all four parts); SIGTERM stops with exit 5
 # and a checkpoint that restarts to the same result, and so does SIGHUP; output.checkpoint_keep
 # deletes the older checkpoints; a changed case, a truncated and a foreign checkpoint are
-# refused with exit 2. The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
+# refused with exit 2; summary.json of the restarted run counts its own steps (steps_this_process).
+# The mid-run checkpoint must hold a kept AMG hierarchy (format 3).
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
@@ -53,6 +54,14 @@ same "$out/straight" "$out/restarted" && echo "ok   restart from $first is bit-i
     && grep -q '"status_reason": null' "$out/restarted/summary.json"; } \
   && echo "ok   summary.json: status completed" \
   || { echo "FAIL: summary.json status of a finished run"; fail=1; }
+# The restarted process's timings cover the steps after the checkpoint, and say so.
+steps_all=$(grep -o '"steps": [0-9]*' "$out/restarted/summary.json" | grep -o '[0-9]*$')
+steps_here=$(grep -o '"steps_this_process": [0-9]*' "$out/restarted/summary.json" | grep -o '[0-9]*$')
+ckpt_step=$((10#$(echo "$first" | grep -o '[0-9]\+')))
+{ [ -n "$steps_here" ] && [ "$steps_here" -eq $((steps_all - ckpt_step)) ] \
+    && grep -q '"start_time_this_process_s": 0.1' "$out/restarted/summary.json"; } \
+  && echo "ok   summary.json after a restart: $steps_here of $steps_all steps in this process, from t = 0.1 s" \
+  || { echo "FAIL: steps_this_process $steps_here, steps $steps_all, checkpoint step $ckpt_step"; fail=1; }
 # 2. SIGTERM: stop with exit 5 and a checkpoint, restart from latest, same result.
 "$isph" run "$case_file" --out "$out/signal" "${common[@]}" --set case.end_time=0.2 &
 pid=$!

@@ -249,6 +249,7 @@ public:
             io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
             open_series(nullptr);
             t_ = config_.start_time;
+            first_time_ = t_;
             // Initial state: neighbours and density for the first measurement.
             scheme_.update_neighbors(ps);
             scheme_.compute_density(ps);
@@ -687,6 +688,8 @@ private:
         leaked_ = ct.size() > 8 ? ct[8] : 0; // checkpoints before the leak count
         t_ = c.header.time;
         steps_ = c.header.step;
+        first_time_ = t_;
+        first_step_ = steps_;
         const auto bytes = c.get<std::int64_t>("csv_bytes");
         open_series(&bytes);
         // A kept AMG hierarchy, if the checkpoint has one (version 3 written before a step
@@ -1394,10 +1397,14 @@ private:
         if (!final && since < (tty ? 0.5 : 10.0))
             return;
         last_progress_ = now;
+        // Rate and ETA from this process's span (after a restart: from the checkpoint on).
         const double wall = std::chrono::duration<double>(now - start).count();
-        const double rate = wall > 0 ? steps / wall : 0;
+        const double rate = wall > 0 ? (steps - first_step_) / wall : 0;
         const double frac = (t - config_.start_time) / (config_.end_time - config_.start_time);
-        const double eta = frac > 0 ? wall * (1 - frac) / frac : 0;
+        const double here = config_.end_time > first_time_
+                                ? (t - first_time_) / (config_.end_time - first_time_)
+                                : 1;
+        const double eta = here > 0 ? wall * (1 - here) / here : 0;
         const std::string line =
             fmt::format("t = {:.4f} s ({:5.1f} %), {} steps, {:.1f} steps/s, ETA {:.0f} s, "
                         "fluid {}",
@@ -1426,7 +1433,11 @@ private:
                           {"dropped_near_wall_at_setup", setup_.dropped_near_wall}};
         j["steps"] = steps;
         j["end_time"] = t;
+        // wall_time_s and the timings cover this process; after a restart, the steps from the
+        // checkpoint on (steps_this_process), from its time (start_time_this_process_s).
         j["wall_time_s"] = wall;
+        j["steps_this_process"] = steps - first_step_;
+        j["start_time_this_process_s"] = first_time_;
         j["ppe"] = {{"mean_iterations", steps > 0 ? double(ppe_iterations_sum_) / steps : 0.0},
                     {"max_iterations", ppe_iterations_max_},
                     {"preconditioner_builds", ppe_preconditioner_builds_},
@@ -1541,7 +1552,9 @@ private:
                 ? ppe_traffic_.sweep_bytes / ppe_traffic_.sweep_seconds / 1e9
                 : 0.0;
         timing["per_particle_step_s"] =
-            steps > 0 ? wall / (double(steps) * std::max<Index>(1, ps.n_fluid)) : 0.0;
+            steps > first_step_
+                ? wall / (double(steps - first_step_) * std::max<Index>(1, ps.n_fluid))
+                : 0.0;
         j["timing"] = timing;
         // How idle OpenMP threads wait changes the wall times by 12 % or more
         // (docs/running.md, "Threads"): the variables that were set go with the timings.
@@ -1608,6 +1621,8 @@ private:
     std::int64_t removed_total_ = 0;
     std::int64_t initial_fluid_ = 0;
     Real initial_mass_ = 0;
+    long first_step_ = 0;     ///< the step this process started from (a restart's checkpoint)
+    Real first_time_ = 0;     ///< and its time
     std::int64_t leaks_ = 0;  ///< most fluid particles on a wall's solid side at one sample
     std::int64_t leaked_ = 0; ///< most deeper than dp / 2 (through the wall) at one sample
     std::string leaked_wall_; ///< the wall that held most of them (status_reason)
