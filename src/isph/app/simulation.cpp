@@ -35,10 +35,6 @@ namespace
 {
 
 using std::size_t;
-inline size_t us(Index i)
-{
-    return static_cast<size_t>(i);
-}
 constexpr Real nan_value = std::numeric_limits<Real>::quiet_NaN();
 
 /// The next output time after `t` on the grid start + k * interval that `next` lies on. An

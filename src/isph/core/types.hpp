@@ -18,6 +18,12 @@ template <int Dim> using Vec = Eigen::Matrix<Real, Dim, 1>;
 /// Fixed-size Dim x Dim matrix (mirror operators M, R of the wall boundary).
 template <int Dim> using Mat = Eigen::Matrix<Real, Dim, Dim>;
 
+/// An Index as the std::size_t that containers take (indices are never negative).
+inline std::size_t us(Index i)
+{
+    return static_cast<std::size_t>(i);
+}
+
 /// Particle kind, stored in a std::uint8_t field.
 enum class Kind : std::uint8_t
 {

@@ -48,11 +48,6 @@ template <class F> void for_each_index(Index n, F&& f)
         f(i);
 }
 
-std::size_t us(Index i)
-{
-    return static_cast<std::size_t>(i);
-}
-
 Real safe_pivot(Real d)
 {
     return (std::isfinite(d) && d != 0) ? d : Real(1);

@@ -8,13 +8,6 @@
 
 namespace isph::scheme
 {
-namespace
-{
-std::size_t us(Index i)
-{
-    return static_cast<std::size_t>(i);
-}
-} // namespace
 
 Index free_unanchored_groups(const AnchorGraph& graph, std::span<const std::uint8_t> wall_known,
                              std::span<std::uint8_t> free_surface)

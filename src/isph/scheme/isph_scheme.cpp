@@ -26,11 +26,6 @@ namespace
 
 using std::size_t;
 
-inline size_t us(Index i)
-{
-    return static_cast<size_t>(i);
-}
-
 /// Scoped phase timer.
 class PhaseTimer
 {
