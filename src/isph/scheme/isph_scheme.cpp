@@ -372,15 +372,35 @@ bool IsphScheme<Dim>::pressure_weights(const Vec<Dim>& x_v, const MarkerSupport&
     }
     s.resize(n_p);
     const std::span<Real> sp(s.data(), n_p);
-    if (parameters_.linear_marker_interpolation)
-        boundary::linear_marker_weights<Dim>(x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
-                                             std::span<const Real>(psi.data(), n_p), parameters_.h,
-                                             lattice_moment_det_,
-                                             parameters_.marker_min_determinant, sp);
-    else
-        for (std::size_t j = 0; j < n_p; ++j)
-            s[j] = psi[j] / (support.sum_fluid + (n_p > n_fluid_nb ? air : 0.0));
+    interpolation_weights(x_v, std::span<const Vec<Dim>>(x_nb.data(), n_p),
+                          std::span<const Real>(psi.data(), n_p),
+                          support.sum_fluid + (n_p > n_fluid_nb ? air : 0.0), sp);
     return true;
+}
+
+template <int Dim>
+void IsphScheme<Dim>::interpolation_weights(const Vec<Dim>& x_v, std::span<const Vec<Dim>> x,
+                                            std::span<const Real> psi, Real shepard_sum,
+                                            std::span<Real> s) const
+{
+    if (parameters_.linear_marker_interpolation)
+        boundary::linear_marker_weights<Dim>(x_v, x, psi, parameters_.h, lattice_moment_det_,
+                                             parameters_.marker_min_determinant, s);
+    else
+        for (std::size_t j = 0; j < psi.size(); ++j)
+            s[j] = psi[j] / shepard_sum;
+}
+
+template <int Dim>
+Real IsphScheme<Dim>::wall_pressure_change(const Vec<Dim>& u_star_v,
+                                           const bodies::WallBody<Dim>& body, const Vec<Dim>& x,
+                                           const Vec<Dim>& x_v, Real dt) const
+{
+    if (parameters_.wall_flux_neumann)
+        return parameters_.rho_0 / dt *
+               (u_star_v - body.velocity - dt * body.acceleration).dot(x - x_v);
+    return boundary::wall_pressure_offset<Dim>(x, x_v, parameters_.rho_0, parameters_.gravity,
+                                               body.acceleration);
 }
 
 template <int Dim>
@@ -391,8 +411,6 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
     const Index nf = ps.n_fluid;
     marker_weights_.assign(us(marker_weight_offsets_.back()), 0.0);
     wall_known_.assign(us(ps.n_wall), 0);
-    const bool linear = parameters_.linear_marker_interpolation;
-    const Real h = parameters_.h;
 #pragma omp parallel
     {
         // Per-thread buffers: the marker's fluid neighbours (and the air point), their kernel
@@ -450,15 +468,9 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
             {
                 // Velocity from the fluid particles: linear-consistent weights (Shepard where
                 // the moment matrix is ill-conditioned).
-                const std::span<const Vec<Dim>> xs(x_nb.data(), n_fluid_nb);
-                const std::span<const Real> psi_f(psi.data(), n_fluid_nb);
-                const std::span<Real> ss(s.data(), n_fluid_nb);
-                if (linear)
-                    boundary::linear_marker_weights<Dim>(x_v, xs, psi_f, h, lattice_moment_det_,
-                                                         parameters_.marker_min_determinant, ss);
-                else
-                    for (std::size_t j = 0; j < n_fluid_nb; ++j)
-                        s[j] = psi[j] / sum_w;
+                interpolation_weights(x_v, std::span<const Vec<Dim>>(x_nb.data(), n_fluid_nb),
+                                      std::span<const Real>(psi.data(), n_fluid_nb), sum_w,
+                                      std::span<Real>(s.data(), n_fluid_nb));
                 Vec<Dim> v = Vec<Dim>::Zero();
                 for (std::size_t j = 0; j < n_fluid_nb; ++j)
                     v += s[j] * u[us(marker_neighbors_.indices[us(slot[j])])];
@@ -864,13 +876,8 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
             matrix.values[us(diag_pos)] = 1.0;
             // Flux form: dp/dn = (rho_0 / dt) (u*_v - u_wall^{n+1}) . n integrated from the marker
             // to the wall particle; at rest (u*_v = g dt) it is the hydrostatic offset below.
-            if (flux_neumann)
-                rhs_[us(row)] = rho_0 / dt *
-                                (ps.marker_velocity[us(k)] - body.velocity - dt * body.acceleration)
-                                    .dot(ps.position[us(i)] - x_v);
-            else
-                rhs_[us(row)] = boundary::wall_pressure_offset<Dim>(
-                    ps.position[us(i)], x_v, rho_0, parameters_.gravity, body.acceleration);
+            rhs_[us(row)] =
+                wall_pressure_change(ps.marker_velocity[us(k)], body, ps.position[us(i)], x_v, dt);
         }
     }
     // The marker weights live on in the wall rows; released so that they do not add to the
@@ -1130,8 +1137,6 @@ std::optional<Real> IsphScheme<Dim>::surface_pressure(const particles::ParticleS
     // p(x_e): the marker interpolation at the probe x_v = x_e + (dp/2) n_e (where a first-layer
     // wall particle's marker lies), carried to x_e by the Neumann condition of the wall rows.
     const Index nf = ps.n_fluid;
-    const Real rho_0 = parameters_.rho_0;
-    const bool linear = parameters_.linear_marker_interpolation;
     const Vec<Dim> x_v = x_e + 0.5 * parameters_.dp * n_e;
     auto& nb = scratch.nb;
     auto& x_nb = scratch.x_nb;
@@ -1165,15 +1170,9 @@ std::optional<Real> IsphScheme<Dim>::surface_pressure(const particles::ParticleS
     if (parameters_.wall_flux_neumann)
     {
         s.resize(nb.size());
-        const std::span<Real> ss(s.data(), nb.size());
-        if (linear)
-            boundary::linear_marker_weights<Dim>(
-                x_v, std::span<const Vec<Dim>>(x_nb.data(), nb.size()),
-                std::span<const Real>(psi.data(), nb.size()), parameters_.h, lattice_moment_det_,
-                parameters_.marker_min_determinant, ss);
-        else
-            for (std::size_t j = 0; j < nb.size(); ++j)
-                s[j] = psi[j] / support.sum_fluid;
+        interpolation_weights(x_v, std::span<const Vec<Dim>>(x_nb.data(), nb.size()),
+                              std::span<const Real>(psi.data(), nb.size()), support.sum_fluid,
+                              std::span<Real>(s.data(), nb.size()));
         for (std::size_t j = 0; j < nb.size(); ++j)
             u_star += s[j] * ps.velocity_star[us(nb[j])];
     }
@@ -1182,11 +1181,7 @@ std::optional<Real> IsphScheme<Dim>::surface_pressure(const particles::ParticleS
     Real p = 0;
     for (std::size_t j = 0; j < nb.size(); ++j)
         p += s[j] * ps.pressure[us(nb[j])];
-    if (parameters_.wall_flux_neumann)
-        p += rho_0 / dt * (u_star - body.velocity - dt * body.acceleration).dot(x_e - x_v);
-    else
-        p += boundary::wall_pressure_offset<Dim>(x_e, x_v, rho_0, parameters_.gravity,
-                                                 body.acceleration);
+    p += wall_pressure_change(u_star, body, x_e, x_v, dt);
     return parameters_.clamp_negative_pressure ? std::max<Real>(p, 0.0) : p;
 }
 

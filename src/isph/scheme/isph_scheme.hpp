@@ -254,6 +254,18 @@ private:
     bool pressure_weights(const Vec<Dim>& x_v, const MarkerSupport& support,
                           std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi,
                           std::vector<Real>& s) const;
+    /// Interpolation weights s_j at x_v from the points x, psi (kernel weights V_j W):
+    /// linear-consistent where the moment matrix is well conditioned (Shepard otherwise), or
+    /// Shepard, psi_j / shepard_sum, with linear_marker_interpolation off.
+    void interpolation_weights(const Vec<Dim>& x_v, std::span<const Vec<Dim>> x,
+                               std::span<const Real> psi, Real shepard_sum,
+                               std::span<Real> s) const;
+    /// The wall rows' pressure change from the marker x_v to a point x of the wall side (its
+    /// wall particle, or a surface point): the flux form of the Neumann condition,
+    /// (rho_0 / dt) (u*_v - u_wall^{n+1}) . (x - x_v), or the hydrostatic offset
+    /// (docs/theory.md, "Wall rows").
+    Real wall_pressure_change(const Vec<Dim>& u_star_v, const bodies::WallBody<Dim>& body,
+                              const Vec<Dim>& x, const Vec<Dim>& x_v, Real dt) const;
 
 public:
     /// Per-thread buffers of surface_pressure.
