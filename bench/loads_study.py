@@ -160,7 +160,11 @@ def main():
                             capture_output=True, text=True).stdout.strip()
     path = a.json or os.path.join(ROOT, "bench", "results",
                                   f"{datetime.date.today().isoformat()}-{commit}-loads.json")
-    json.dump({"case": os.path.relpath(a.case, ROOT), "commit": commit, "overrides": a.set,
+    # The binary's own version (the tree it was built from), which may differ from the
+    # checkout's commit when the study runs a copied binary.
+    version = subprocess.run([a.isph, "--version"], capture_output=True, text=True).stdout.strip()
+    json.dump({"case": os.path.relpath(a.case, ROOT), "commit": commit, "isph_version": version,
+               "overrides": a.set,
                "end_time_s": a.end_time, "threads_per_run": a.threads, "jobs": a.jobs,
                "groups": groups, "runs": runs}, open(path, "w"), indent=1)
     print(f"written {path}")

@@ -20,4 +20,15 @@ scheme::SchemeParameters<Dim> basic_parameters(const app::Setup<Dim>& setup, Rea
     return p;
 }
 
+/// Give every particle the scheme's mass and the rest density rho_0, as a run's set-up does.
+template <int Dim>
+void set_rest_mass_and_density(particles::ParticleSet<Dim>& ps,
+                               const scheme::IsphScheme<Dim>& scheme, Real rho_0)
+{
+    for (auto& m : ps.mass)
+        m = scheme.particle_mass();
+    for (auto& r : ps.density)
+        r = rho_0;
+}
+
 } // namespace isph::test

@@ -48,11 +48,7 @@ Chain detect(Real divergence_limit)
     p.free_surface_divergence = divergence_limit;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
-    for (Index i = 0; i < ps.size(); ++i)
-    {
-        ps.mass[static_cast<std::size_t>(i)] = scheme.particle_mass();
-        ps.density[static_cast<std::size_t>(i)] = p.rho_0;
-    }
+    test::set_rest_mass_and_density(ps, scheme, p.rho_0);
     for (int k = 0; k < 13; ++k) // the block's first particles: any 13 of them
         ps.position[static_cast<std::size_t>(k)] = Vec<2>(0.3 + 0.5 * dp * (k - 6), 0.5);
     scheme.update_neighbors(ps); // sorts the fluid: the chain is found again by position
@@ -97,11 +93,7 @@ TEST(FreeSurface, FullSupportIsNotFlaggedByThePositionDivergence)
     p.kernel = sph::KernelType::cubic_spline;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
-    for (Index i = 0; i < ps.size(); ++i)
-    {
-        ps.mass[static_cast<std::size_t>(i)] = scheme.particle_mass();
-        ps.density[static_cast<std::size_t>(i)] = p.rho_0;
-    }
+    test::set_rest_mass_and_density(ps, scheme, p.rho_0);
     scheme.update_neighbors(ps);
     scheme.compute_density(ps);
     scheme.detect_free_surface(ps);
