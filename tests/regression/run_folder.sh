@@ -24,7 +24,8 @@ expect_refused() { # name log pattern rc
 # 1. A folder in use: a second run into it is refused while the first runs.
 "$isph" run "$case_file" --out "$out/busy" --quiet --set case.end_time=5 --set output.vtk_interval=0 &
 pid=$!
-for _ in $(seq 1 200); do [ -s "$out/busy/series.csv" ] && break; sleep 0.05; done
+# Wait (up to 2 min on a loaded machine) until the first run has written its first row.
+for _ in $(seq 1 1200); do [ -s "$out/busy/series.csv" ] && break; sleep 0.1; done
 "$isph" run "$case_file" --out "$out/busy" "${common[@]}" --overwrite > "$out/busy.log" 2>&1
 rc=$?
 expect_refused "a folder in use is refused, naming the run's process" "$out/busy.log" "in use by another isph run (process $pid)" $rc

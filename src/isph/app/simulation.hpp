@@ -1,10 +1,10 @@
 // app: a simulation built from a CaseConfig: particle set-up, time loop, measurement, output.
 #pragma once
 
+#include "isph/app/case_estimate.hpp"
 #include "isph/core/error.hpp"
 #include "isph/io/case_config.hpp"
 
-#include <optional>
 #include <string>
 
 namespace isph::app
@@ -29,31 +29,6 @@ class RunStopped : public Error
 public:
     using Error::Error;
 };
-
-/// What `isph check` reports (particle counts, derived values, memory estimate).
-struct CaseEstimate
-{
-    long fluid_particles = 0;
-    long wall_particles = 0;
-    double h = 0;
-    double dt = 0; ///< fixed dt, or the adaptive cap at rest
-    double particle_mass = 0;
-    double memory_bytes = 0;
-    std::optional<double> available_bytes; ///< memory available now (empty: unknown)
-    double steps_estimate = 0;             ///< a double: end_time / dt can exceed any integer type
-};
-
-/// Build the particles (no time stepping) and estimate counts and memory. Throws InputError for
-/// geometry errors (fluid in a wall, empty fluid) and, with `check_memory`, for a case whose
-/// fluid alone cannot fit in the memory available (before building any particle).
-CaseEstimate estimate_case(const io::CaseConfig& config, bool check_memory = false);
-
-/// Throw InputError (naming particles.spacing, with the numbers and the spacing that would
-/// fit) when the estimate exceeds the memory available now.
-void check_memory_fits(const io::CaseConfig& config, const CaseEstimate& estimate);
-
-/// A one-paragraph plain-English summary of the case (`isph explain`).
-std::string explain_case(const io::CaseConfig& config, const CaseEstimate& estimate);
 
 /// Run the case to its end time, writing every output into the output folder, which the run
 /// locks (io::FolderLock). Throws InputError (bad case; folder in use, not empty without
