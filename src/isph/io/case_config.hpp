@@ -1,5 +1,6 @@
 // io: the typed, validated case (what a TOML case file says), independent of Dim.
-// Every key is documented with unit, default and range in docs/case-format.md.
+// Each key's type, unit, default and range are in the case schema (case_schema.cpp), which also
+// writes the key tables of docs/case-format.md.
 #pragma once
 
 #include "isph/core/types.hpp"
@@ -99,7 +100,9 @@ inline Real default_smoothing_ratio(int dimensions)
     return dimensions == 3 ? 1.3 : 1.2;
 }
 
-/// The whole case. Defaults here are the documented defaults.
+/// The whole case. The member initialisers are the schema's defaults of a 2D case (the unit test
+/// CaseSchema.MemberInitialisersAreTheSchemaDefaults holds them to it); required keys start at a
+/// placeholder.
 struct CaseConfig
 {
     std::string file; ///< path of the case file it was read from

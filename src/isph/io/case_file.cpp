@@ -1,10 +1,12 @@
 // io: read a TOML case file into a validated CaseConfig; write the resolved case back.
-// The format is documented key by key in docs/case-format.md.
+// Every key is read, checked and written through its entry in the case schema (case_schema.cpp);
+// what stays here is the shapes, the checks across keys and the --set addressing.
 #ifndef TOML_HEADER_ONLY
 #define TOML_HEADER_ONLY 0 // Debian ships toml++ compiled: link with -ltomlplusplus
 #endif
 
 #include "isph/io/case_file.hpp"
+#include "isph/io/case_schema.hpp"
 
 #include "isph/core/error.hpp"
 #include "isph/geometry/shape.hpp"
@@ -25,9 +27,12 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 namespace isph::io
@@ -41,60 +46,50 @@ constexpr Real inf = std::numeric_limits<Real>::infinity();
 constexpr std::string_view set_marker = "--set ";
 
 // ---------------------------------------------------------------------------------------------
-// Schema: the valid keys of every table.
+// The valid keys of every table, from the schema (case_schema.cpp).
 
 using KeyList = std::vector<std::string>;
+using schema::plain_number;
+using schema::Range;
+using schema::toml_real;
+using schema::toml_string;
+using schema::Value;
 
 /// Top-level tables, in the order of the documentation and of the resolved case.
 const KeyList& top_tables()
 {
-    static const KeyList keys{"case",     "fluid",     "particles", "time",         "ppe",
-                              "shifting", "collision", "boundary",  "fluid_region", "wall",
-                              "gauge",    "probe",     "measure",   "output",       "checks"};
+    static const KeyList keys = []
+    {
+        KeyList k;
+        for (const auto& t : schema::tables())
+            if (t.kind != schema::TableSpec::Kind::sub)
+                k.emplace_back(t.name);
+        return k;
+    }();
     return keys;
 }
 
 /// True for the tables written [[name]] (arrays of tables).
 bool is_array_section(std::string_view name)
 {
-    return name == "fluid_region" || name == "wall" || name == "gauge" || name == "probe";
+    for (const auto& t : schema::tables())
+        if (t.name == name)
+            return t.kind == schema::TableSpec::Kind::array;
+    return false;
 }
 
 /// Valid keys of a top-level table or of the sub-tables "box" and "extrude".
 const KeyList& schema_keys(std::string_view table)
 {
-    static const std::map<std::string, KeyList, std::less<>> schema{
-        {"case", {"name", "dimensions", "start_time", "end_time"}},
-        {"fluid", {"density", "kinematic_viscosity", "gravity", "smagorinsky_constant"}},
-        {"particles",
-         {"spacing", "smoothing_ratio", "kernel", "position_jitter", "velocity_jitter",
-          "jitter_seed"}},
-        {"time", {"dt", "cfl", "max_dt", "min_dt", "viscous_number"}},
-        {"ppe",
-         {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
-          "preconditioner", "pressure_gradient", "clamp_negative_pressure", "wall_free_surface",
-          "gradient_reference_density", "consistent_laplacian", "relaxation_full_support",
-          "amg_reuse_steps", "amg_reuse_slack", "matrix_precision", "free_surface_divergence",
-          "free_surface_condition", "free_surface_offset"}},
-        {"shifting", {"enabled", "coefficient", "max_shift"}},
-        {"collision", {"distance"}},
-        {"boundary", {"slip_ratio", "wall_layers", "wall_guard"}},
-        {"fluid_region", {"box", "polygon", "extrude", "velocity"}},
-        {"wall",
-         {"name", "box", "polygon", "extrude", "side", "open_top", "slip_ratio", "measure_force",
-          "moment_point", "remove_at"}},
-        {"gauge", {"name", "x", "y", "arrival_depth"}},
-        {"probe", {"name", "position", "wall"}},
-        {"measure",
-         {"filter_cutoff_hz", "filter_order", "front_min_depth", "front_origin_x", "force_method"}},
-        {"output",
-         {"vtk_interval", "series_interval", "write_markers", "checkpoint_interval",
-          "checkpoint_wall_interval", "checkpoint_keep"}},
-        {"checks", {"max_speed", "max_density_ratio"}},
-        {"box", {"min", "max"}},
-        {"extrude", {"axis", "from", "to"}},
-    };
-    return schema.find(table)->second;
+    static const std::map<std::string, KeyList, std::less<>> lists = []
+    {
+        std::map<std::string, KeyList, std::less<>> m;
+        for (const auto& t : schema::tables())
+            for (const schema::Key* k : schema::keys_of(t.name))
+                m[std::string(t.name)].emplace_back(k->key);
+        return m;
+    }();
+    return lists.find(table)->second;
 }
 
 bool contains(const KeyList& list, std::string_view key)
@@ -175,64 +170,6 @@ std::string unknown_key_message(const std::string& full_key, std::string_view ke
 // ---------------------------------------------------------------------------------------------
 // Text of values.
 
-/// Shortest text that reads back to the same double, always a TOML float.
-std::string toml_real(Real v)
-{
-    char buf[64];
-    const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general);
-    std::string s(buf, res.ptr);
-    if (s.find_first_of(".eEn") == std::string::npos)
-        s += ".0";
-    return s;
-}
-
-/// A number for messages: integers without a decimal point.
-std::string plain_number(Real v)
-{
-    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 1e15)
-        return std::to_string(static_cast<long long>(v));
-    char buf[64];
-    const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general);
-    return std::string(buf, res.ptr);
-}
-
-/// A TOML basic string literal.
-std::string toml_string(std::string_view s)
-{
-    std::string out = "\"";
-    for (const char c : s)
-    {
-        switch (c)
-        {
-        case '"':
-            out += "\\\"";
-            break;
-        case '\\':
-            out += "\\\\";
-            break;
-        case '\n':
-            out += "\\n";
-            break;
-        case '\t':
-            out += "\\t";
-            break;
-        case '\r':
-            out += "\\r";
-            break;
-        default:
-            if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-            {
-                char buf[8];
-                std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-                out += buf;
-            }
-            else
-                out += c;
-        }
-    }
-    return out + "\"";
-}
-
 /// The value as written (TOML syntax), shortened for messages.
 std::string repr(const toml::node& n)
 {
@@ -311,65 +248,6 @@ std::string layout(int dims)
 }
 
 // ---------------------------------------------------------------------------------------------
-// Ranges.
-
-/// An interval of valid values, for checks and messages.
-struct Range
-{
-    Real lo = -inf;
-    Real hi = inf;
-    bool lo_open = false;
-    bool hi_open = false;
-
-    bool is_any() const { return lo == -inf && hi == inf; }
-    bool contains(Real v) const
-    {
-        return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-    }
-    /// "must be > 0", "must be in [0, 1]", ...
-    std::string text() const
-    {
-        if (lo == -inf && hi == inf)
-            return "must be a finite number";
-        if (hi == inf)
-            return std::string("must be ") + (lo_open ? "> " : ">= ") + plain_number(lo);
-        if (lo == -inf)
-            return std::string("must be ") + (hi_open ? "< " : "<= ") + plain_number(hi);
-        return std::string("must be in ") + (lo_open ? "(" : "[") + plain_number(lo) + ", " +
-               plain_number(hi) + (hi_open ? ")" : "]");
-    }
-};
-
-Range any_number()
-{
-    return {};
-}
-Range above(Real lo)
-{
-    return {lo, inf, true, false};
-}
-Range at_least(Real lo)
-{
-    return {lo, inf, false, false};
-}
-Range closed(Real lo, Real hi)
-{
-    return {lo, hi, false, false};
-}
-Range left_open(Real lo, Real hi)
-{
-    return {lo, hi, true, false};
-}
-Range right_open(Real lo, Real hi)
-{
-    return {lo, hi, false, true};
-}
-Range open_interval(Real lo, Real hi)
-{
-    return {lo, hi, true, true};
-}
-
-// ---------------------------------------------------------------------------------------------
 // Reading values with located errors.
 
 /// The override text if `n` came from --set, else empty.
@@ -419,8 +297,9 @@ private:
 class Table
 {
 public:
-    Table(const Reader& r, const toml::node* node, std::string prefix)
-        : r_(r), node_(node), prefix_(std::move(prefix))
+    /// `schema` names the table's keys in the schema: "wall" for "wall[1]", "box", ...
+    Table(const Reader& r, const toml::node* node, std::string prefix, std::string_view schema)
+        : r_(r), node_(node), prefix_(std::move(prefix)), schema_(schema)
     {
         if (node_ != nullptr)
         {
@@ -451,11 +330,25 @@ public:
         r_.fail(node_, key(k), msg + ": " + hint);
     }
 
+    /// The schema entry of `k` in this table.
+    const schema::Key& spec(std::string_view k) const { return schema::key(schema_, k); }
+    /// The schema's keys of this table.
+    const std::vector<const schema::Key*>& specs() const { return schema::keys_of(schema_); }
+
+    /// Record that `k` has been read (or deliberately left to code).
+    void handled(std::string_view k) const { handled_.push_back(k); }
+    bool was_handled(std::string_view k) const
+    {
+        return std::find(handled_.begin(), handled_.end(), k) != handled_.end();
+    }
+
 private:
     const Reader& r_;
     const toml::node* node_ = nullptr;
     const toml::table* table_ = nullptr;
     std::string prefix_;
+    std::string schema_;
+    mutable std::vector<std::string_view> handled_;
 };
 
 /// A finite number; integers are accepted.
@@ -522,112 +415,169 @@ std::string point_what(int dims)
            " (case.dimensions = " + std::to_string(dims) + ")";
 }
 
-std::optional<Real> opt_real(const Table& t, std::string_view k, const Range& range,
-                             std::string_view unit)
-{
-    const toml::node* n = t.get(k);
-    if (n == nullptr)
-        return std::nullopt;
-    const Real v = to_real(t.reader(), *n, t.key(k));
-    if (!range.contains(v))
-        t.reader().fail(n, t.key(k),
-                        "value " + repr(*n) + " is out of range: " + range.text() +
-                            unit_suffix(unit));
-    return v;
-}
-
-Real real(const Table& t, std::string_view k, const Range& range, std::string_view unit, Real def)
-{
-    return opt_real(t, k, range, unit).value_or(def);
-}
-
-Real req_real(const Table& t, std::string_view k, const Range& range, std::string_view unit)
-{
-    if (auto v = opt_real(t, k, range, unit))
-        return *v;
-    t.missing(k, range.is_any() ? "a number" + unit_suffix(unit)
-                                : "a number that " + range.text() + unit_suffix(unit));
-}
-
-int integer(const Table& t, std::string_view k, long long lo, long long hi, int def)
-{
-    const toml::node* n = t.get(k);
-    if (n == nullptr)
-        return def;
-    const long long v = to_int(t.reader(), *n, t.key(k));
-    if (v < lo || v > hi)
-        t.reader().fail(n, t.key(k),
-                        "value " + repr(*n) + " is out of range: must be an integer in [" +
-                            std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return static_cast<int>(v);
-}
-
-bool boolean(const Table& t, std::string_view k, bool def)
-{
-    const toml::node* n = t.get(k);
-    return n == nullptr ? def : to_bool(t.reader(), *n, t.key(k));
-}
-
-/// One of `choices`; required when `def` is empty.
-std::string choice(const Table& t, std::string_view k, const KeyList& choices,
-                   std::optional<std::string> def)
+/// "\"a\" | \"b\"" for messages.
+std::string quoted_choices(const std::vector<std::string_view>& choices)
 {
     std::string quoted;
-    for (const auto& c : choices)
+    for (const auto c : choices)
         quoted += (quoted.empty() ? "" : " | ") + toml_string(c);
-    const toml::node* n = t.get(k);
+    return quoted;
+}
+
+/// "2 or 3" for messages.
+std::string or_choices(const std::vector<std::string_view>& choices)
+{
+    std::string s;
+    for (const auto c : choices)
+        s += (s.empty() ? "" : " or ") + std::string(c);
+    return s;
+}
+
+/// What a missing required key of this entry should be.
+std::string missing_hint(const schema::Key& k, int dims, const Range& range, std::string_view unit)
+{
+    switch (k.type)
+    {
+    case schema::Type::real:
+        return range.is_any() ? "a number" + unit_suffix(unit)
+                              : "a number that " + range.text() + unit_suffix(unit);
+    case schema::Type::integer:
+        if (!k.choices.empty())
+            return or_choices(k.choices);
+        return "an integer in [" + std::to_string(k.min) + ", " + std::to_string(k.max) + "]";
+    case schema::Type::boolean:
+        return "true or false";
+    case schema::Type::choice:
+        return "one of " + quoted_choices(k.choices);
+    case schema::Type::name:
+        return "a string of letters, digits, '_' and '-'";
+    case schema::Type::point:
+        return "an array of " + point_what(dims);
+    case schema::Type::shape:
+        break;
+    }
+    throw std::logic_error("case schema: a shape is read by code");
+}
+
+bool is_name(const std::string& v)
+{
+    return !v.empty() && std::all_of(v.begin(), v.end(),
+                                     [](char c)
+                                     {
+                                         return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                                                (c >= '0' && c <= '9') || c == '_' || c == '-';
+                                     });
+}
+
+/// The value of entry `k` in table `t`, checked against the entry's type and range (or `range`
+/// and `unit` where a check in code sets them); the entry's default when absent, monostate when
+/// absent without a default. A missing required key is an error.
+Value read_value(const Table& t, const schema::Key& k, const Range& range, std::string_view unit)
+{
+    const Reader& r = t.reader();
+    t.handled(k.key);
+    const toml::node* n = t.get(k.key);
     if (n == nullptr)
     {
-        if (def)
-            return *def;
-        t.missing(k, "one of " + quoted);
+        if (k.def.kind == schema::Default::Kind::required)
+            t.missing(k.key, missing_hint(k, r.dims, range, unit));
+        return k.def.kind == schema::Default::Kind::value ? k.def.in(r.dims) : Value();
     }
-    std::string v = to_string(t.reader(), *n, t.key(k));
-    if (!contains(choices, v))
+    const std::string full = t.key(k.key);
+    switch (k.type)
     {
-        std::string msg = "value " + repr(*n) + " is not valid: must be one of " + quoted;
-        if (auto s = nearest(v, choices))
-            msg += " — did you mean '" + *s + "'?";
-        t.reader().fail(n, t.key(k), msg);
+    case schema::Type::real:
+    {
+        const Real v = to_real(r, *n, full);
+        if (!range.contains(v))
+            r.fail(n, full,
+                   "value " + repr(*n) + " is out of range: " + range.text() + unit_suffix(unit));
+        return v;
     }
-    return v;
+    case schema::Type::integer:
+    {
+        const long long v = to_int(r, *n, full);
+        if (!k.choices.empty())
+        {
+            if (!contains(KeyList(k.choices.begin(), k.choices.end()), std::to_string(v)))
+                r.fail(n, full,
+                       "value " + repr(*n) + " is not valid: must be " + or_choices(k.choices));
+        }
+        else if (v < k.min || v > k.max)
+            r.fail(n, full,
+                   "value " + repr(*n) + " is out of range: must be an integer in [" +
+                       std::to_string(k.min) + ", " + std::to_string(k.max) + "]");
+        return v;
+    }
+    case schema::Type::boolean:
+        return to_bool(r, *n, full);
+    case schema::Type::choice:
+    {
+        std::string v = to_string(r, *n, full);
+        const KeyList choices(k.choices.begin(), k.choices.end());
+        if (!contains(choices, v))
+        {
+            std::string msg =
+                "value " + repr(*n) + " is not valid: must be one of " + quoted_choices(k.choices);
+            if (auto s = nearest(v, choices))
+                msg += " — did you mean '" + *s + "'?";
+            r.fail(n, full, msg);
+        }
+        return v;
+    }
+    case schema::Type::name:
+    {
+        std::string v = to_string(r, *n, full);
+        if (!is_name(v))
+            r.fail(n, full,
+                   "value " + repr(*n) +
+                       " is not a valid name: use only letters, digits, '_' and '-'");
+        return v;
+    }
+    case schema::Type::point:
+        return to_vec(r, *n, full, static_cast<std::size_t>(r.dims), point_what(r.dims));
+    case schema::Type::shape:
+        break;
+    }
+    throw std::logic_error("case schema: a shape is read by code");
 }
 
-/// A name of [A-Za-z0-9_-]+.
-std::string name(const Table& t, std::string_view k)
+Value read_value(const Table& t, const schema::Key& k)
 {
-    const toml::node* n = t.get(k);
-    if (n == nullptr)
-        t.missing(k, "a string of letters, digits, '_' and '-'");
-    std::string v = to_string(t.reader(), *n, t.key(k));
-    const bool ok =
-        !v.empty() && std::all_of(v.begin(), v.end(),
-                                  [](char c)
-                                  {
-                                      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                                             (c >= '0' && c <= '9') || c == '_' || c == '-';
-                                  });
-    if (!ok)
-        t.reader().fail(n, t.key(k),
-                        "value " + repr(*n) +
-                            " is not a valid name: use only letters, digits, '_' and '-'");
-    return v;
+    return read_value(t, k, k.range, k.unit);
 }
 
-std::optional<std::array<Real, 3>> opt_point(const Table& t, std::string_view k)
+/// Read `key` of `t` into its member of `object` (a CaseConfig, WallSpec, ...).
+template <class Object>
+void read(const Table& t, Object& object, std::string_view key, const Range& range,
+          std::string_view unit)
 {
-    const toml::node* n = t.get(k);
-    if (n == nullptr)
-        return std::nullopt;
-    return to_vec(t.reader(), *n, t.key(k), static_cast<std::size_t>(t.reader().dims),
-                  point_what(t.reader().dims));
+    const schema::Key& k = t.spec(key);
+    if (k.bind.owner != schema::owner_of<Object>())
+        throw std::logic_error("case schema: " + t.key(key) + " is not a member of this struct");
+    const Value v = read_value(t, k, range, unit);
+    if (!std::holds_alternative<std::monostate>(v))
+        k.bind.set(&object, v);
 }
 
-std::array<Real, 3> req_point(const Table& t, std::string_view k)
+template <class Object> void read(const Table& t, Object& object, std::string_view key)
 {
-    if (auto p = opt_point(t, k))
-        return *p;
-    t.missing(k, "an array of " + point_what(t.reader().dims));
+    const schema::Key& k = t.spec(key);
+    read(t, object, key, k.range, k.unit);
+}
+
+/// Read the keys of `t` not read yet that fill a member, in the schema's order.
+template <class Object> void read_rest(const Table& t, Object& object)
+{
+    for (const schema::Key* k : t.specs())
+        if (k->bind.owner != schema::Owner::none && !t.was_handled(k->key))
+            read(t, object, k->key);
+}
+
+/// A number of a sub-table read by code (box, extrude).
+Real read_real(const Table& t, std::string_view key)
+{
+    return std::get<Real>(read_value(t, t.spec(key)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -635,10 +585,10 @@ std::array<Real, 3> req_point(const Table& t, std::string_view k)
 
 BoxSpec read_box(const Reader& r, const toml::node& n, const std::string& key)
 {
-    const Table t(r, &n, key);
+    const Table t(r, &n, key, "box");
     BoxSpec box;
-    box.min = req_point(t, "min");
-    box.max = req_point(t, "max");
+    box.min = std::get<schema::Point>(read_value(t, t.spec("min")));
+    box.max = std::get<schema::Point>(read_value(t, t.spec("max")));
     static const char* axes2[] = {"x", "z"};
     static const char* axes3[] = {"x", "y", "z"};
     for (int i = 0; i < r.dims; ++i)
@@ -720,11 +670,11 @@ void read_shape(const Table& t, std::optional<BoxSpec>& box, std::optional<Polyg
             r.fail(p, t.key("extrude"),
                    "missing required key: a polygon in 3D needs extrude = { axis = \"y\", from = "
                    "y0, to = y1 } (m)");
-        const Table et(r, e, t.key("extrude"));
-        choice(et, "axis", {"y"}, std::string("y"));
+        const Table et(r, e, t.key("extrude"), "extrude");
+        (void)read_value(et, et.spec("axis"));
         poly.extruded = true;
-        poly.extrude_from = req_real(et, "from", any_number(), "m");
-        poly.extrude_to = req_real(et, "to", any_number(), "m");
+        poly.extrude_from = read_real(et, "from");
+        poly.extrude_to = read_real(et, "to");
         if (!(poly.extrude_from < poly.extrude_to))
             r.fail(et.get("to"), et.key("to"),
                    "value " + repr(*et.get("to")) + " is out of range: must be > " +
@@ -798,7 +748,7 @@ Table section(const Reader& r, const toml::table& root, const std::string& name)
     const toml::node* n = root.get(name);
     if (n != nullptr && !n->is_table())
         r.fail(n, name, "wrong type: expected a table [" + name + "], found " + found(*n));
-    return Table(r, n, name);
+    return Table(r, n, name, name);
 }
 
 /// The elements of a [[section]] (empty if absent).
@@ -814,7 +764,7 @@ std::vector<Table> array_section(const Reader& r, const toml::table& root, const
                "wrong type: expected an array of tables [[" + name + "]], found " + found(*n) +
                    (n->is_table() ? " (write [[" + name + "]], not [" + name + "])" : ""));
     for (std::size_t i = 0; i < a->size(); ++i)
-        out.emplace_back(r, a->get(i), name + "[" + std::to_string(i) + "]");
+        out.emplace_back(r, a->get(i), name + "[" + std::to_string(i) + "]", name);
     return out;
 }
 
@@ -846,7 +796,9 @@ private:
 };
 
 // ---------------------------------------------------------------------------------------------
-// The whole case.
+// The whole case. Every key is read through its schema entry (type, range, default); the checks
+// across keys follow the reads they need. The reads are in the order in which a case with
+// several errors reports them.
 
 CaseConfig build_config(const toml::table& root, const std::string& file)
 {
@@ -857,19 +809,11 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
 
     // [case]
     const Table cs = section(r, root, "case");
-    c.name = name(cs, "name");
-    {
-        const toml::node* n = cs.get("dimensions");
-        if (n == nullptr)
-            cs.missing("dimensions", "2 or 3");
-        const long long d = to_int(r, *n, cs.key("dimensions"));
-        if (d != 2 && d != 3)
-            r.fail(n, cs.key("dimensions"), "value " + repr(*n) + " is not valid: must be 2 or 3");
-        c.dimensions = static_cast<int>(d);
-        r.dims = c.dimensions;
-    }
-    c.start_time = real(cs, "start_time", at_least(0), "s", 0.0);
-    c.end_time = req_real(cs, "end_time", any_number(), "s");
+    read(cs, c, "name");
+    read(cs, c, "dimensions");
+    r.dims = c.dimensions;
+    read(cs, c, "start_time");
+    read(cs, c, "end_time");
     c.end_time_source = {file, r.line_of(cs.get("end_time")), "case.end_time"};
     if (!(c.end_time > c.start_time))
         r.fail(cs.get("end_time"), cs.key("end_time"),
@@ -878,33 +822,21 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
                    " (s)");
 
     // [fluid]
-    const Table fl = section(r, root, "fluid");
-    c.density = real(fl, "density", left_open(0, 1e5), "kg/m^3", 1000.0);
-    c.kinematic_viscosity = real(fl, "kinematic_viscosity", closed(0, 1), "m^2/s", 1e-6);
-    if (auto g = opt_point(fl, "gravity"))
-        c.gravity = *g;
-    else
-        c.gravity =
-            c.dimensions == 3 ? std::array<Real, 3>{0, 0, -9.81} : std::array<Real, 3>{0, -9.81, 0};
-    c.smagorinsky_constant = real(fl, "smagorinsky_constant", closed(0, 0.5), "", 0.0);
+    read_rest(section(r, root, "fluid"), c);
 
     // [particles]
     const Table pa = section(r, root, "particles");
-    c.spacing = req_real(pa, "spacing", above(0), "m");
+    read(pa, c, "spacing");
     c.spacing_source = {file, r.line_of(pa.get("spacing")), "particles.spacing"};
-    // Default h / dp by dimension: the ratio at which the symmetric gradient keeps a body's
-    // still-water load and the hydrostatic pressure within 1 % (docs/theory.md, "Kernel").
-    c.smoothing_ratio = real(pa, "smoothing_ratio", closed(1.0, 2.5), "h / spacing",
-                             default_smoothing_ratio(c.dimensions));
-    c.kernel = choice(pa, "kernel", {"wendland_c2", "cubic_spline"}, CaseConfig{}.kernel);
-    c.position_jitter = real(pa, "position_jitter", closed(0, 0.1), "dp", 0.0);
-    c.velocity_jitter = real(pa, "velocity_jitter", closed(0, 10), "m/s", 0.0);
-    c.jitter_seed = integer(pa, "jitter_seed", 0, 2147483647, 1);
+    // The default h / dp depends on the dimension: the ratio at which the symmetric gradient
+    // keeps a body's still-water load and the hydrostatic pressure within 1 % (docs/theory.md,
+    // "Kernel").
+    read_rest(pa, c);
 
     // [time]
     const Table tm = section(r, root, "time");
-    c.dt = opt_real(tm, "dt", above(0), "s");
-    c.cfl = opt_real(tm, "cfl", left_open(0, 1), "");
+    read(tm, c, "dt");
+    read(tm, c, "cfl");
     if (c.dt && c.cfl)
         r.fail(tm.get("cfl"), tm.key("cfl"),
                "give exactly one of 'time.dt' (fixed step) and 'time.cfl' (adaptive step), found "
@@ -917,8 +849,8 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         r.fail(tm.get("max_dt"), tm.key("max_dt"),
                "'time.max_dt' caps the adaptive step: only valid with 'time.cfl', not with "
                "'time.dt'");
-    c.max_dt = real(tm, "max_dt", above(0), "s", 1e-3);
-    c.min_dt = real(tm, "min_dt", above(0), "s", 1e-7);
+    read(tm, c, "max_dt");
+    read(tm, c, "min_dt");
     if (c.cfl && !(c.min_dt <= c.max_dt))
     {
         if (const toml::node* n = tm.get("min_dt"))
@@ -929,51 +861,24 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
                "value " + repr(*tm.get("max_dt")) +
                    " is out of range: must be >= time.min_dt = " + plain_number(c.min_dt) + " (s)");
     }
-    c.viscous_number = real(tm, "viscous_number", left_open(0, 0.5), "", 0.125);
+    read_rest(tm, c);
 
     // [ppe]
     const Table pp = section(r, root, "ppe");
-    c.relaxation = real(pp, "relaxation", closed(0, 1), "", 0.05);
-    c.free_surface_threshold = real(pp, "free_surface_threshold", open_interval(0, 1), "", 0.95);
-    c.tolerance = real(pp, "tolerance", left_open(0, 1e-2), "", 1e-8);
-    c.max_iterations = integer(pp, "max_iterations", 1, 1000000, 2000);
-    c.solver = choice(pp, "solver", {"bicgstab", "gmres"}, std::string("bicgstab"));
-    c.preconditioner =
-        choice(pp, "preconditioner", {"none", "jacobi", "ilu0", "amg"}, std::string("amg"));
-    c.amg_reuse_steps = integer(pp, "amg_reuse_steps", 1, 100, CaseConfig{}.amg_reuse_steps);
-    c.amg_reuse_slack = integer(pp, "amg_reuse_slack", 0, 1000, CaseConfig{}.amg_reuse_slack);
-    c.matrix_precision =
-        choice(pp, "matrix_precision", {"single", "double"}, std::string("single"));
-    c.pressure_gradient =
-        choice(pp, "pressure_gradient", {"corrected", "hybrid", "symmetric", "difference"},
-               std::string("symmetric"));
-    c.clamp_negative_pressure = boolean(pp, "clamp_negative_pressure", true);
-    c.wall_free_surface = boolean(pp, "wall_free_surface", true);
-    c.gradient_reference_density = boolean(pp, "gradient_reference_density", true);
-    c.consistent_laplacian = boolean(pp, "consistent_laplacian", true);
-    c.relaxation_full_support =
-        boolean(pp, "relaxation_full_support", CaseConfig{}.relaxation_full_support);
-    c.free_surface_divergence = real(pp, "free_surface_divergence", right_open(0, 1), "",
-                                     CaseConfig{}.free_surface_divergence);
-    c.free_surface_condition =
-        choice(pp, "free_surface_condition", {"physical", "particle"}, std::string("physical"));
-    c.free_surface_offset =
-        real(pp, "free_surface_offset", left_open(0, 1), "dp", CaseConfig{}.free_surface_offset);
+    for (const char* k :
+         {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
+          "preconditioner", "amg_reuse_steps", "amg_reuse_slack", "matrix_precision"})
+        read(pp, c, k);
+    read_rest(pp, c);
 
-    // [collision]
-    const Table co = section(r, root, "collision");
-    c.collision_distance = real(co, "distance", right_open(0, 1), "dp", 0.0);
-
-    // [shifting]
-    const Table sh = section(r, root, "shifting");
-    c.shifting = boolean(sh, "enabled", false);
-    c.shifting_coefficient = real(sh, "coefficient", left_open(0, 10), "", 2.0);
-    c.shifting_max = real(sh, "max_shift", left_open(0, 0.5), "dp", 0.1);
+    // [collision], [shifting]
+    read_rest(section(r, root, "collision"), c);
+    read_rest(section(r, root, "shifting"), c);
 
     // [boundary]
     const Table bd = section(r, root, "boundary");
-    c.slip_ratio = real(bd, "slip_ratio", closed(0, 1), "", 0.8);
-    c.wall_layers = integer(bd, "wall_layers", 1, 8, 3);
+    read(bd, c, "slip_ratio");
+    read(bd, c, "wall_layers");
     {
         // The layers must fill the kernel support (radius 2 h for both kernels) below the wall
         // surface, or a fluid particle at the wall misses part of its neighbourhood
@@ -991,7 +896,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
                        std::to_string(needed) + " to 8 layers are needed");
         }
     }
-    c.wall_guard = real(bd, "wall_guard", closed(0, 0.5), "dp", CaseConfig{}.wall_guard);
+    read_rest(bd, c);
 
     // [[fluid_region]]
     const auto regions = array_section(r, root, "fluid_region");
@@ -1002,8 +907,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     {
         FluidRegionSpec f;
         read_shape(t, f.box, f.polygon);
-        if (auto v = opt_point(t, "velocity"))
-            f.velocity = *v;
+        read_rest(t, f);
         f.source = source_ref(t);
         c.fluid_regions.push_back(std::move(f));
     }
@@ -1017,20 +921,15 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     for (const auto& t : walls)
     {
         WallSpec w;
-        w.name = name(t, "name");
+        read(t, w, "name");
         wall_names.add(t, w.name);
         read_shape(t, w.box, w.polygon);
-        w.side = choice(t, "side", {"inside", "outside"}, std::nullopt) == "inside"
-                     ? WallSpec::Side::inside
-                     : WallSpec::Side::outside;
-        w.open_top = boolean(t, "open_top", false);
+        read(t, w, "side");
+        read(t, w, "open_top");
         if (w.open_top && w.side == WallSpec::Side::outside)
             r.fail(t.get("open_top"), t.key("open_top"),
                    "open_top = true is only valid for a container (side = \"inside\")");
-        w.slip_ratio = real(t, "slip_ratio", closed(0, 1), "", -1.0);
-        w.measure_force = boolean(t, "measure_force", false);
-        w.moment_point = opt_point(t, "moment_point");
-        w.remove_at = real(t, "remove_at", at_least(0), "s", -1.0);
+        read_rest(t, w);
         w.source = source_ref(t);
         c.walls.push_back(std::move(w));
     }
@@ -1064,20 +963,22 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     for (const auto& t : array_section(r, root, "gauge"))
     {
         GaugeSpec g;
-        g.name = name(t, "name");
+        read(t, g, "name");
         gauge_names.add(t, g.name);
-        g.x = req_real(t, "x", any_number(), "m");
+        read(t, g, "x");
         g.x_line = r.line_of(t.get("x"));
         if (c.dimensions == 3)
         {
-            g.y = req_real(t, "y", any_number(), "m");
+            read(t, g, "y");
             g.y_line = r.line_of(t.get("y"));
         }
         else if (t.get("y") != nullptr)
             r.fail(t.get("y"), t.key("y"), "'y' is only valid in 3D (case.dimensions = 2)");
-        g.arrival_depth = real(t, "arrival_depth", open_interval(0, height),
-                               "m; the domain's height is " + plain_number(height) + " m",
-                               GaugeSpec{}.arrival_depth);
+        else
+            t.handled("y");
+        read(t, g, "arrival_depth", schema::open_interval(0, height),
+             "m; the domain's height is " + plain_number(height) + " m");
+        read_rest(t, g);
         g.source = source_ref(t);
         c.gauges.push_back(std::move(g));
     }
@@ -1087,13 +988,13 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     for (const auto& t : array_section(r, root, "probe"))
     {
         ProbeSpec p;
-        p.name = name(t, "name");
+        read(t, p, "name");
         probe_names.add(t, p.name);
-        p.position = req_point(t, "position");
+        read(t, p, "position");
         p.position_line = r.line_of(t.get("position"));
+        read(t, p, "wall");
         if (const toml::node* n = t.get("wall"))
         {
-            p.wall = name(t, "wall");
             p.wall_line = r.line_of(n);
             const bool known = std::any_of(c.walls.begin(), c.walls.end(),
                                            [&](const WallSpec& w) { return w.name == p.wall; });
@@ -1106,33 +1007,15 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
                        "no [[wall]] is named '" + p.wall + "': the walls are " + names);
             }
         }
+        read_rest(t, p);
         p.source = source_ref(t);
         c.probes.push_back(std::move(p));
     }
 
-    // [measure]
-    const Table ms = section(r, root, "measure");
-    c.filter_cutoff_hz = real(ms, "filter_cutoff_hz", left_open(0, 1e4), "Hz", 15.0);
-    c.filter_order = integer(ms, "filter_order", 1, 8, 2);
-    c.front_min_depth = real(ms, "front_min_depth", above(0), "m", -1.0);
-    c.front_origin_x = opt_real(ms, "front_origin_x", any_number(), "m");
-    c.force_method = choice(ms, "force_method", {"surface", "pairs"}, CaseConfig{}.force_method);
-
-    // [output]
-    const Table out = section(r, root, "output");
-    c.vtk_interval = real(out, "vtk_interval", at_least(0), "s", 0.02);
-    c.series_interval = real(out, "series_interval", above(0), "s", 1e-3);
-    c.write_markers = boolean(out, "write_markers", false);
-    c.checkpoint_interval = real(out, "checkpoint_interval", at_least(0), "s", 0.0);
-    c.checkpoint_wall_interval = real(out, "checkpoint_wall_interval", at_least(0), "s", 0.0);
-    c.checkpoint_keep = integer(out, "checkpoint_keep", 0, 1000000, 3);
-
-    // [checks]
-    const Table ck = section(r, root, "checks");
-    c.max_speed = real(ck, "max_speed", at_least(0), "m/s", 0.0);
-    // 3, not lower: density summation at a fluid particle pressed into a concave wall corner
-    // reaches 1.53 rho_0 in a healthy run (the flume's girder corner at t = 3.8 s).
-    c.max_density_ratio = real(ck, "max_density_ratio", left_open(1, 100), "", 3.0);
+    // [measure], [output], [checks]
+    read_rest(section(r, root, "measure"), c);
+    read_rest(section(r, root, "output"), c);
+    read_rest(section(r, root, "checks"), c);
     return c;
 }
 
@@ -1323,37 +1206,6 @@ void apply_override(toml::table& root, const std::string& spec)
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Resolved case.
-
-std::string point_str(const std::array<Real, 3>& p, int dims)
-{
-    // fmt rather than operator+ chains: GCC 12 reports a false -Wrestrict in those.
-    if (dims == 3)
-        return fmt::format("[{}, {}, {}]", toml_real(p[0]), toml_real(p[1]), toml_real(p[2]));
-    return fmt::format("[{}, {}]", toml_real(p[0]), toml_real(p[1]));
-}
-
-/// box / polygon / extrude lines of a shape.
-void write_shape(std::ostringstream& os, const std::optional<BoxSpec>& box,
-                 const std::optional<PolygonSpec>& polygon, int dims)
-{
-    if (box)
-        os << "box = { min = " << point_str(box->min, dims)
-           << ", max = " << point_str(box->max, dims) << " }\n";
-    if (polygon)
-    {
-        os << "polygon = [";
-        for (std::size_t i = 0; i < polygon->vertices.size(); ++i)
-            os << (i == 0 ? "" : ", ") << "[" << toml_real(polygon->vertices[i][0]) << ", "
-               << toml_real(polygon->vertices[i][1]) << "]";
-        os << "]\n";
-        if (polygon->extruded)
-            os << "extrude = { axis = \"y\", from = " << toml_real(polygon->extrude_from)
-               << ", to = " << toml_real(polygon->extrude_to) << " }\n";
-    }
-}
-
 } // namespace
 
 CaseConfig parse_case_string(const std::string& text, const std::string& source_name,
@@ -1396,151 +1248,182 @@ std::string resolved_case_toml(const CaseConfig& c)
     const int d = c.dimensions;
     std::ostringstream os;
     os << "# isph resolved case: every key with the value in effect (defaults filled in).\n";
-    os << "\n[case]\n"
-       << "name = " << toml_string(c.name) << "\n"
-       << "dimensions = " << d << "\n"
-       << "start_time = " << toml_real(c.start_time) << "\n"
-       << "end_time = " << toml_real(c.end_time) << "\n";
-    os << "\n[fluid]\n"
-       << "density = " << toml_real(c.density) << "\n"
-       << "kinematic_viscosity = " << toml_real(c.kinematic_viscosity) << "\n"
-       << "gravity = " << point_str(c.gravity, d) << "\n"
-       << "smagorinsky_constant = " << toml_real(c.smagorinsky_constant) << "\n";
-    os << "\n[particles]\n"
-       << "spacing = " << toml_real(c.spacing) << "\n"
-       << "smoothing_ratio = " << toml_real(c.smoothing_ratio) << "\n"
-       << "kernel = " << toml_string(c.kernel) << "\n";
-    // The perturbation only when one is asked for (a case without one hashes as before).
-    if (c.position_jitter > 0 || c.velocity_jitter > 0)
-        os << "position_jitter = " << toml_real(c.position_jitter) << "\n"
-           << "velocity_jitter = " << toml_real(c.velocity_jitter) << "\n"
-           << "jitter_seed = " << c.jitter_seed << "\n";
-    os << "\n[time]\n";
-    if (c.dt)
-        os << "dt = " << toml_real(*c.dt) << "\n";
-    if (c.cfl)
-        os << "cfl = " << toml_real(*c.cfl) << "\n"
-           << "max_dt = " << toml_real(c.max_dt) << "\n";
-    os << "min_dt = " << toml_real(c.min_dt) << "\n"
-       << "viscous_number = " << toml_real(c.viscous_number) << "\n";
-    os << "\n[ppe]\n"
-       << "relaxation = " << toml_real(c.relaxation) << "\n"
-       << "free_surface_threshold = " << toml_real(c.free_surface_threshold) << "\n"
-       << "tolerance = " << toml_real(c.tolerance) << "\n"
-       << "max_iterations = " << c.max_iterations << "\n"
-       << "solver = " << toml_string(c.solver) << "\n"
-       << "preconditioner = " << toml_string(c.preconditioner) << "\n"
-       << "pressure_gradient = " << toml_string(c.pressure_gradient) << "\n"
-       << "clamp_negative_pressure = " << (c.clamp_negative_pressure ? "true" : "false") << "\n";
-    // The free-surface consistency keys only where they differ from their defaults, so that the
-    // hash of every case written before they existed (old checkpoints, summaries) still matches.
-    const CaseConfig defaults{};
-    const auto flag = [&](const char* key, bool value, bool default_value)
+    const auto line = [&](const schema::Key& k, const Value& v)
+    { os << k.key << " = " << schema::toml_text(v, d) << "\n"; };
+    // The keys of one table or element in the schema's order, each as its entry says; `custom`
+    // writes the keys whose condition depends on other keys (Resolved::by_code).
+    const auto write_keys = [&](std::string_view table, const auto& object, const auto& custom)
     {
-        if (value != default_value)
-            os << key << " = " << (value ? "true" : "false") << "\n";
+        using Object = std::decay_t<decltype(object)>;
+        for (const bool last : {false, true})
+            for (const schema::Key* k : schema::keys_of(table))
+            {
+                if (k->written_last != last)
+                    continue;
+                if (k->resolved == schema::Resolved::by_code)
+                {
+                    custom(*k);
+                    continue;
+                }
+                if (k->bind.owner != schema::owner_of<Object>())
+                    throw std::logic_error("case schema: " + std::string(table) + "." +
+                                           std::string(k->key) + " has no member to write");
+                const Value v = k->bind.get(&object);
+                bool written = true;
+                if (k->resolved == schema::Resolved::if_set)
+                {
+                    const auto* s = std::get_if<std::string>(&v);
+                    written = !std::holds_alternative<std::monostate>(v) && !(s && s->empty());
+                }
+                else if (k->resolved == schema::Resolved::unless_default)
+                    written = v != k->def.in(d);
+                if (written)
+                    line(*k, v);
+                else if (!k->note.empty())
+                    os << "# " << k->key << ": " << k->note << "\n";
+            }
     };
-    flag("wall_free_surface", c.wall_free_surface, defaults.wall_free_surface);
-    flag("gradient_reference_density", c.gradient_reference_density,
-         defaults.gradient_reference_density);
-    flag("consistent_laplacian", c.consistent_laplacian, defaults.consistent_laplacian);
-    flag("relaxation_full_support", c.relaxation_full_support, defaults.relaxation_full_support);
-    os << "free_surface_divergence = " << toml_real(c.free_surface_divergence) << "\n"
-       << "free_surface_condition = " << toml_string(c.free_surface_condition) << "\n"
-       << "free_surface_offset = " << toml_real(c.free_surface_offset) << "\n";
-    if (c.amg_reuse_steps != defaults.amg_reuse_steps)
-        os << "amg_reuse_steps = " << c.amg_reuse_steps << "\n";
-    if (c.amg_reuse_slack != defaults.amg_reuse_slack)
-        os << "amg_reuse_slack = " << c.amg_reuse_slack << "\n";
-    // Written unless "double", the precision of every build before the key existed: their cases
-    // (and checkpoints) hash as "double" and can be resumed by saying so.
-    if (c.matrix_precision != "double")
-        os << "matrix_precision = " << toml_string(c.matrix_precision) << "\n";
-    os << "\n[collision]\n"
-       << "distance = " << toml_real(c.collision_distance) << "\n";
-    // [shifting] only when it differs from its defaults (off), so that the hash of every case
-    // written before the table existed, and with it old checkpoints and summaries, still match.
-    if (c.shifting || c.shifting_coefficient != 2.0 || c.shifting_max != 0.1)
-        os << "\n[shifting]\n"
-           << "enabled = " << (c.shifting ? "true" : "false") << "\n"
-           << "coefficient = " << toml_real(c.shifting_coefficient) << "\n"
-           << "max_shift = " << toml_real(c.shifting_max) << "\n";
-    os << "\n[boundary]\n"
-       << "slip_ratio = " << toml_real(c.slip_ratio) << "\n"
-       << "wall_layers = " << c.wall_layers << "\n"
-       << "wall_guard = " << toml_real(c.wall_guard) << "\n";
-    for (const auto& f : c.fluid_regions)
+    const auto unknown = [](const schema::Key& k)
     {
-        os << "\n[[fluid_region]]\n";
-        write_shape(os, f.box, f.polygon, d);
-        if (f.velocity != std::array<Real, 3>{0, 0, 0})
-            os << "velocity = " << point_str(f.velocity, d) << "\n";
-    }
-    for (const auto& w : c.walls)
+        throw std::logic_error("case schema: no code writes " + std::string(k.table) + "." +
+                               std::string(k.key));
+    };
+    // box / polygon / extrude lines of a shape.
+    const auto shape = [&](const schema::Key& k, const std::optional<BoxSpec>& box,
+                           const std::optional<PolygonSpec>& polygon)
     {
-        const bool inside = w.side == WallSpec::Side::inside;
-        os << "\n[[wall]]\n"
-           << "name = " << toml_string(w.name) << "\n";
-        write_shape(os, w.box, w.polygon, d);
-        os << "side = " << (inside ? "\"inside\"" : "\"outside\"") << "\n";
-        if (inside)
-            os << "open_top = " << (w.open_top ? "true" : "false") << "\n";
-        if (w.slip_ratio >= 0)
-            os << "slip_ratio = " << toml_real(w.slip_ratio) << "\n";
+        if (k.key == "box")
+        {
+            if (box)
+                os << "box = { min = " << schema::toml_text(box->min, d)
+                   << ", max = " << schema::toml_text(box->max, d) << " }\n";
+        }
+        else if (k.key == "polygon")
+        {
+            if (polygon)
+            {
+                os << "polygon = [";
+                for (std::size_t i = 0; i < polygon->vertices.size(); ++i)
+                    os << (i == 0 ? "" : ", ") << "[" << toml_real(polygon->vertices[i][0]) << ", "
+                       << toml_real(polygon->vertices[i][1]) << "]";
+                os << "]\n";
+            }
+        }
+        else if (k.key == "extrude")
+        {
+            if (polygon && polygon->extruded)
+                os << "extrude = { axis = \"y\", from = " << toml_real(polygon->extrude_from)
+                   << ", to = " << toml_real(polygon->extrude_to) << " }\n";
+        }
         else
-            os << "# slip_ratio = " << toml_real(c.slip_ratio) << " (boundary.slip_ratio)\n";
-        os << "measure_force = " << (w.measure_force ? "true" : "false") << "\n";
-        if (w.moment_point)
-            os << "moment_point = " << point_str(*w.moment_point, d) << "\n";
-        else
-            os << "# moment_point: centroid of the shape's x-z section\n";
-        if (w.remove_at >= 0)
-            os << "remove_at = " << toml_real(w.remove_at) << "\n";
-        else
-            os << "# remove_at: never\n";
-    }
-    for (const auto& g : c.gauges)
+            return false;
+        return true;
+    };
+    const auto config_key = [&](const schema::Key& k)
     {
-        os << "\n[[gauge]]\n"
-           << "name = " << toml_string(g.name) << "\n"
-           << "x = " << toml_real(g.x) << "\n";
-        if (d == 3)
-            os << "y = " << toml_real(g.y) << "\n";
-        // Only when not the default, so that the hash of every case written before the key
-        // existed, and with it old checkpoints and summaries, still match.
-        if (g.arrival_depth != GaugeSpec{}.arrival_depth)
-            os << "arrival_depth = " << toml_real(g.arrival_depth) << "\n";
+        const auto put = [&] { line(k, k.bind.get(&c)); };
+        if (k.table == "particles") // the perturbation only when one is asked for
+        {
+            if (c.position_jitter > 0 || c.velocity_jitter > 0)
+                put();
+        }
+        else if (k.key == "max_dt") // only with the adaptive step
+        {
+            if (c.cfl)
+                put();
+        }
+        else if (k.key == "matrix_precision")
+        {
+            if (c.matrix_precision != "double")
+                put();
+        }
+        else if (k.key == "front_min_depth")
+        {
+            if (c.front_min_depth > 0)
+                put();
+            else
+                os << "# front_min_depth = " << toml_real(2 * c.spacing)
+                   << " (2 * particles.spacing)\n";
+        }
+        else
+            unknown(k);
+    };
+
+    for (const auto& table : schema::tables())
+    {
+        const std::string name(table.name);
+        if (table.kind == schema::TableSpec::Kind::sub)
+            continue;
+        if (name == "fluid_region")
+            for (const auto& f : c.fluid_regions)
+            {
+                os << "\n[[fluid_region]]\n";
+                write_keys(name, f,
+                           [&](const schema::Key& k)
+                           {
+                               if (!shape(k, f.box, f.polygon))
+                                   unknown(k);
+                           });
+            }
+        else if (name == "wall")
+            for (const auto& w : c.walls)
+            {
+                os << "\n[[wall]]\n";
+                write_keys(name, w,
+                           [&](const schema::Key& k)
+                           {
+                               if (shape(k, w.box, w.polygon))
+                                   return;
+                               if (k.key == "open_top") // containers only
+                               {
+                                   if (w.side == WallSpec::Side::inside)
+                                       line(k, w.open_top);
+                               }
+                               else if (k.key == "slip_ratio")
+                               {
+                                   if (w.slip_ratio >= 0)
+                                       line(k, w.slip_ratio);
+                                   else
+                                       os << "# slip_ratio = " << toml_real(c.slip_ratio)
+                                          << " (boundary.slip_ratio)\n";
+                               }
+                               else
+                                   unknown(k);
+                           });
+            }
+        else if (name == "gauge")
+            for (const auto& g : c.gauges)
+            {
+                os << "\n[[gauge]]\n";
+                write_keys(name, g,
+                           [&](const schema::Key& k)
+                           {
+                               if (k.key != "y")
+                                   unknown(k);
+                               if (d == 3)
+                                   line(k, g.y);
+                           });
+            }
+        else if (name == "probe")
+            for (const auto& p : c.probes)
+            {
+                os << "\n[[probe]]\n";
+                write_keys(name, p, unknown);
+            }
+        else
+        {
+            if (table.written_unless_default)
+            {
+                const auto changed = [&](const schema::Key* k)
+                { return k->bind.get(&c) != k->def.in(d); };
+                const auto& ks = schema::keys_of(name);
+                if (std::none_of(ks.begin(), ks.end(), changed))
+                    continue;
+            }
+            os << "\n[" << name << "]\n";
+            write_keys(name, c, config_key);
+        }
     }
-    for (const auto& p : c.probes)
-        os << "\n[[probe]]\n"
-           << "name = " << toml_string(p.name) << "\n"
-           << "position = " << point_str(p.position, d) << "\n"
-           << (p.wall.empty() ? "" : "wall = " + toml_string(p.wall) + "\n");
-    os << "\n[measure]\n"
-       << "filter_cutoff_hz = " << toml_real(c.filter_cutoff_hz) << "\n"
-       << "filter_order = " << c.filter_order << "\n"
-       << "force_method = " << toml_string(c.force_method) << "\n";
-    if (c.front_min_depth > 0)
-        os << "front_min_depth = " << toml_real(c.front_min_depth) << "\n";
-    else
-        os << "# front_min_depth = " << toml_real(2 * c.spacing) << " (2 * particles.spacing)\n";
-    if (c.front_origin_x)
-        os << "front_origin_x = " << toml_real(*c.front_origin_x) << "\n";
-    else
-        os << "# front_origin_x: max x of the initial fluid\n";
-    os << "\n[output]\n"
-       << "vtk_interval = " << toml_real(c.vtk_interval) << "\n"
-       << "series_interval = " << toml_real(c.series_interval) << "\n"
-       << "write_markers = " << (c.write_markers ? "true" : "false") << "\n"
-       << "checkpoint_interval = " << toml_real(c.checkpoint_interval) << "\n"
-       << "checkpoint_wall_interval = " << toml_real(c.checkpoint_wall_interval) << "\n"
-       << "checkpoint_keep = " << c.checkpoint_keep << "\n";
-    os << "\n[checks]\n";
-    if (c.max_speed > 0)
-        os << "max_speed = " << toml_real(c.max_speed) << "\n";
-    else
-        os << "# max_speed: automatic, 20 sqrt(g H) with H the initial fluid height\n";
-    os << "max_density_ratio = " << toml_real(c.max_density_ratio) << "\n";
     return os.str();
 }
 
