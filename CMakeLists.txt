@@ -53,6 +53,11 @@ target_compile_definitions(isph_lib PUBLIC
 add_executable(isph src/isph/app/main.cpp)
 target_link_libraries(isph PRIVATE isph_lib)
 
+# tools/case_format_doc: writes the key tables of docs/case-format.md from the case schema
+# (the unit test CaseSchema.DocumentedTablesMatchTheSchema fails when they are out of date).
+add_executable(isph_case_format_doc tools/case_format_doc.cpp)
+target_link_libraries(isph_case_format_doc PRIVATE isph_lib)
+
 if(ISPH_TESTS)
   enable_testing()
   add_subdirectory(tests)
