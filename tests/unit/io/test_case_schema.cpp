@@ -1,0 +1,334 @@
+// Tests of the case schema: its defaults against CaseConfig's member initialisers and the values
+// a case gets, its ranges against --set overrides, and docs/case-format.md's key tables against
+// the schema.
+#include "isph/core/error.hpp"
+#include "isph/io/case_file.hpp"
+#include "isph/io/case_schema.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace
+{
+
+namespace schema = isph::io::schema;
+using isph::io::CaseConfig;
+
+const std::string minimal_2d = R"([case]
+name = "min"
+dimensions = 2
+end_time = 1
+[particles]
+spacing = 0.05
+[time]
+cfl = 0.3
+[[fluid_region]]
+box = { min = [0, 0], max = [1, 1] }
+[[wall]]
+name = "tank"
+box = { min = [0, 0], max = [2, 2] }
+side = "inside"
+[[gauge]]
+name = "G1"
+x = 0.5
+[[probe]]
+name = "P1"
+position = [0.5, 0.5]
+)";
+
+const std::string minimal_3d = R"([case]
+name = "min"
+dimensions = 3
+end_time = 1
+[particles]
+spacing = 0.05
+[time]
+cfl = 0.3
+[[fluid_region]]
+box = { min = [0, 0, 0], max = [1, 1, 1] }
+[[wall]]
+name = "tank"
+box = { min = [0, 0, 0], max = [2, 1, 2] }
+side = "inside"
+[[gauge]]
+name = "G1"
+x = 0.5
+y = 0.5
+[[probe]]
+name = "P1"
+position = [0.5, 0.5, 0.5]
+)";
+
+/// The member of `k` in the matching struct of `c` (its first element for the array tables).
+schema::Value value_in(const schema::Key& k, const CaseConfig& c)
+{
+    switch (k.bind.owner)
+    {
+    case schema::Owner::config:
+        return k.bind.get(&c);
+    case schema::Owner::fluid_region:
+        return k.bind.get(&c.fluid_regions.at(0));
+    case schema::Owner::wall:
+        return k.bind.get(&c.walls.at(0));
+    case schema::Owner::gauge:
+        return k.bind.get(&c.gauges.at(0));
+    case schema::Owner::probe:
+        return k.bind.get(&c.probes.at(0));
+    case schema::Owner::none:
+        break;
+    }
+    return {};
+}
+
+std::string name_of(const schema::Key& k)
+{
+    return std::string(k.table) + "." + std::string(k.key);
+}
+
+TEST(CaseSchema, MemberInitialisersAreTheSchemaDefaults)
+{
+    // CaseConfig{} is the 2D case: the members start at the schema's 2D defaults.
+    const CaseConfig config;
+    const isph::io::FluidRegionSpec region;
+    const isph::io::WallSpec wall;
+    const isph::io::GaugeSpec gauge;
+    const isph::io::ProbeSpec probe;
+    int checked = 0;
+    for (const auto& k : schema::keys())
+    {
+        if (k.def.kind != schema::Default::Kind::value || k.bind.owner == schema::Owner::none)
+            continue;
+        const void* object = nullptr;
+        switch (k.bind.owner)
+        {
+        case schema::Owner::config:
+            object = &config;
+            break;
+        case schema::Owner::fluid_region:
+            object = &region;
+            break;
+        case schema::Owner::wall:
+            object = &wall;
+            break;
+        case schema::Owner::gauge:
+            object = &gauge;
+            break;
+        case schema::Owner::probe:
+            object = &probe;
+            break;
+        case schema::Owner::none:
+            break;
+        }
+        EXPECT_EQ(k.bind.get(object), k.def.in_2d)
+            << name_of(k) << ": the member initialiser in case_config.hpp is not the default";
+        ++checked;
+    }
+    EXPECT_GT(checked, 50);
+    EXPECT_EQ(schema::key("particles", "smoothing_ratio").def.in(3),
+              schema::Value(isph::io::default_smoothing_ratio(3)));
+}
+
+TEST(CaseSchema, DefaultsLieInTheirRanges)
+{
+    // A default outside its range is a sentinel ("stored as -1"), which the docs must explain.
+    for (const auto& k : schema::keys())
+    {
+        if (k.def.kind != schema::Default::Kind::value || !k.doc_default.empty())
+            continue;
+        for (const int d : {2, 3})
+        {
+            const schema::Value& v = k.def.in(d);
+            if (const auto* r = std::get_if<isph::Real>(&v))
+            {
+                EXPECT_TRUE(k.range.contains(*r)) << name_of(k);
+            }
+            if (const auto* i = std::get_if<long long>(&v))
+            {
+                EXPECT_TRUE(*i >= k.min && *i <= k.max) << name_of(k);
+            }
+            if (const auto* s = std::get_if<std::string>(&v))
+            {
+                EXPECT_NE(std::find(k.choices.begin(), k.choices.end(), *s), k.choices.end())
+                    << name_of(k);
+            }
+        }
+    }
+}
+
+TEST(CaseSchema, KeysAreUniqueAndEveryTableHasKeys)
+{
+    std::set<std::string> seen;
+    for (const auto& k : schema::keys())
+        EXPECT_TRUE(seen.insert(name_of(k)).second) << name_of(k) << " twice";
+    for (const auto& t : schema::tables())
+        EXPECT_FALSE(schema::keys_of(t.name).empty()) << t.name;
+    EXPECT_THROW((void)schema::key("ppe", "no_such_key"), std::logic_error);
+}
+
+TEST(CaseSchema, ACaseWithoutTheKeysGetsTheSchemaDefaults)
+{
+    for (const auto& [text, d] : {std::pair{minimal_2d, 2}, std::pair{minimal_3d, 3}})
+    {
+        const CaseConfig c = isph::io::parse_case_string(text, "min.toml");
+        for (const auto& k : schema::keys())
+            if (k.def.kind == schema::Default::Kind::value && k.bind.owner != schema::Owner::none)
+            {
+                EXPECT_EQ(value_in(k, c), k.def.in(d)) << name_of(k) << " in " << d << "D";
+            }
+    }
+}
+
+/// The message of the InputError that `overrides` raise on the minimal 2D case ("" if none).
+std::string error_of(const std::string& override_spec)
+{
+    try
+    {
+        (void)isph::io::parse_case_string(minimal_2d, "min.toml", {override_spec});
+    }
+    catch (const isph::InputError& e)
+    {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(CaseSchema, OverridesAreCheckedAgainstTheEntries)
+{
+    int checked = 0;
+    for (const auto& t : schema::tables())
+    {
+        if (t.kind == schema::TableSpec::Kind::sub)
+            continue;
+        const bool array = t.kind == schema::TableSpec::Kind::array;
+        for (const schema::Key* k : schema::keys_of(t.name))
+        {
+            // The element addressed as table[0].key, a plain table as table.key.
+            const std::string full =
+                std::string(t.name) + (array ? "[0]." : ".") + std::string(k->key);
+            std::string value, expected;
+            switch (k->type)
+            {
+            case schema::Type::real:
+                if (k->range.is_any() || k->key == "arrival_depth" || k->key == "end_time")
+                    continue; // any number, or a range set by code
+                value = schema::toml_real(k->range.lo - 1);
+                expected = "is out of range: " + k->range.text();
+                break;
+            case schema::Type::integer:
+                if (!k->choices.empty())
+                    continue;
+                value = std::to_string(k->max + 1);
+                expected = "is out of range: must be an integer in [" + std::to_string(k->min) +
+                           ", " + std::to_string(k->max) + "]";
+                break;
+            case schema::Type::boolean:
+                value = "1";
+                expected = "wrong type: expected a boolean";
+                break;
+            case schema::Type::choice:
+                value = "\"zzzz\"";
+                expected = "is not valid: must be one of";
+                break;
+            default:
+                continue;
+            }
+            const std::string msg = error_of(full + "=" + value);
+            EXPECT_NE(msg.find("key '" + full + "'"), std::string::npos) << full << ": " << msg;
+            EXPECT_NE(msg.find(expected), std::string::npos) << full << ": " << msg;
+            EXPECT_NE(msg.find("(from --set '" + full + "=" + value + "')"), std::string::npos)
+                << msg;
+            ++checked;
+        }
+    }
+    EXPECT_GT(checked, 50);
+    // An unknown key is refused with the schema's keys.
+    EXPECT_NE(error_of("checks.zzzzzzzzzz=1").find("valid keys: max_speed, max_density_ratio"),
+              std::string::npos);
+}
+
+TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
+{
+    // Every optional key set: each key of the schema appears in the resolved case (as a value or
+    // as a comment), in the schema's tables.
+    std::vector<std::string> overrides{"particles.position_jitter=0.01",
+                                       "ppe.wall_free_surface=false",
+                                       "ppe.gradient_reference_density=false",
+                                       "ppe.consistent_laplacian=false",
+                                       "ppe.relaxation_full_support=true",
+                                       "ppe.amg_reuse_steps=3",
+                                       "ppe.amg_reuse_slack=1",
+                                       "shifting.enabled=true",
+                                       "fluid_region[0].velocity=[1, 0, 0]",
+                                       "wall[0].slip_ratio=0.5",
+                                       "wall[0].moment_point=[0, 0, 0]",
+                                       "wall[0].remove_at=1",
+                                       "gauge[0].arrival_depth=0.01",
+                                       "probe[0].wall=tank",
+                                       "measure.front_min_depth=0.1",
+                                       "measure.front_origin_x=0",
+                                       "checks.max_speed=3"};
+    const CaseConfig c = isph::io::parse_case_string(minimal_3d, "min.toml", overrides);
+    const std::string resolved = isph::io::resolved_case_toml(c);
+    for (const auto& k : schema::keys())
+    {
+        if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
+            k.key == "dt")
+            continue; // the minimal case has boxes and an adaptive step
+        EXPECT_NE(resolved.find("\n" + std::string(k.key) + " = "), std::string::npos)
+            << name_of(k) << " missing in\n"
+            << resolved;
+    }
+    EXPECT_EQ(isph::io::parse_case_string(resolved, "resolved.toml").dimensions, 3);
+}
+
+std::vector<std::string> lines_of(const std::string& text)
+{
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);)
+        out.push_back(line);
+    return out;
+}
+
+TEST(CaseSchema, DocumentedTablesMatchTheSchema)
+{
+    const std::string path = std::string(ISPH_SOURCE_DIR) + "/docs/case-format.md";
+    std::ifstream in(path, std::ios::binary);
+    ASSERT_TRUE(in) << path;
+    std::ostringstream text;
+    text << in.rdbuf();
+    const std::string doc = text.str();
+    for (const auto& t : schema::tables())
+        if (t.kind != schema::TableSpec::Kind::sub)
+        {
+            EXPECT_NE(doc.find("<!-- schema-table: " + std::string(t.name) + " -->"),
+                      std::string::npos)
+                << "docs/case-format.md has no generated table of [" << t.name << "]";
+        }
+    const std::string generated = schema::with_generated_tables(doc);
+    if (generated == doc)
+        return;
+    const auto a = lines_of(doc);
+    const auto b = lines_of(generated);
+    std::string diff;
+    for (std::size_t i = 0; i < std::max(a.size(), b.size()) && diff.size() < 4000; ++i)
+    {
+        const std::string la = i < a.size() ? a[i] : "";
+        const std::string lb = i < b.size() ? b[i] : "";
+        if (la != lb)
+            diff += "line " + std::to_string(i + 1) + ":\n- " + la + "\n+ " + lb + "\n";
+    }
+    ADD_FAILURE() << "docs/case-format.md's key tables differ from the case schema; rewrite them "
+                     "with\n  build/isph_case_format_doc docs/case-format.md\n"
+                  << diff;
+}
+
+} // namespace
