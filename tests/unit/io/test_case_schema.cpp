@@ -163,11 +163,14 @@ TEST(CaseSchema, DefaultsLieInTheirRanges)
     }
 }
 
-TEST(CaseSchema, KeysAreUniqueAndEveryTableHasKeys)
+TEST(CaseSchema, KeysAreUniqueDocumentedAndEveryTableHasKeys)
 {
     std::set<std::string> seen;
     for (const auto& k : schema::keys())
+    {
         EXPECT_TRUE(seen.insert(name_of(k)).second) << name_of(k) << " twice";
+        EXPECT_FALSE(k.doc.empty()) << name_of(k) << " has no doc line";
+    }
     for (const auto& t : schema::tables())
         EXPECT_FALSE(schema::keys_of(t.name).empty()) << t.name;
     EXPECT_THROW((void)schema::key("ppe", "no_such_key"), std::logic_error);
