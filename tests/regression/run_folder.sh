@@ -95,6 +95,31 @@ rows=$(grep -vc '^#' "$out/tiny_interval/series.csv" 2>/dev/null)
   && ok "series_interval = 1e-15 s: one row per step ($steps steps)" \
   || bad "series_interval = 1e-15 s: exit $rc, $rows lines for ${steps:-?} steps: $(tail -2 "$out/tiny.log")"
 
+# 8b. 2D series: the per-metre values also under their 2D units (the 3D-named columns stay).
+awk -F, '/^#/ {next}
+  !h {for (i = 1; i <= NF; i++) c[$i] = i; h = 1
+      if (!("kinetic_energy_J_per_m" in c) || !("fluid_volume_m2" in c) || !("potential_energy_J_per_m" in c) ||
+          !("correction_energy_J_per_m" in c) || !("kinetic_energy_J" in c)) exit 1; next}
+  {n++; if ($c["kinetic_energy_J"] != $c["kinetic_energy_J_per_m"] || $c["fluid_volume_m3"] != $c["fluid_volume_m2"] ||
+        $c["potential_energy_J"] != $c["potential_energy_J_per_m"] ||
+        $c["correction_energy_J"] != $c["correction_energy_J_per_m"]) exit 1}
+  END {exit n > 0 ? 0 : 1}' "$out/fresh/series.csv" \
+  && ok "2D series.csv repeats the per-metre values under _J_per_m and _m2" \
+  || bad "2D series.csv lacks the per-metre columns: $(grep -v '^#' "$out/fresh/series.csv" | head -1)"
+
+# 8c. A restart whose series.csv has other columns (a checkpoint of another build) is refused
+#     before any file is cut.
+cp -r "$out/fresh" "$out/narrow"
+sed -i '/^time_s,/s/,kinetic_energy_J_per_m.*$//' "$out/narrow/series.csv"
+sum_narrow=$(md5sum < "$out/narrow/series.csv")
+first=$(ls "$out/narrow/checkpoints" | grep '^checkpoint_' | head -1)
+"$isph" run "$case_file" --out "$out/narrow" "${common[@]}" --set case.end_time=0.2 \
+  --restart "$out/narrow/checkpoints/$first" > "$out/narrow.log" 2>&1
+rc=$?
+{ [ $rc -ne 0 ] && grep -q "series.csv: its header row is" "$out/narrow.log" && [ "$(md5sum < "$out/narrow/series.csv")" = "$sum_narrow" ]; } \
+  && ok "a restart onto a series.csv of other columns is refused, the file untouched" \
+  || bad "restart onto other columns: exit $rc: $(cat "$out/narrow.log")"
+
 # 9. end_time = 1e19 s: the step estimate stays positive.
 "$isph" check "$case_file" --set case.end_time=1e19 > "$out/huge.log" 2>&1
 est=$(grep 'steps (estimate)' "$out/huge.log" | awk '{print $3}')

@@ -20,6 +20,29 @@ void append_field(std::string& text, double value)
     text.append(io::format_number(value));
 }
 
+/// series.csv's columns. In 2D the energies and the volume are per metre of width: the columns
+/// named in 3D units keep their names (users' scripts read them) and the same values follow
+/// under the 2D units.
+template <int Dim> std::vector<std::string> series_columns()
+{
+    std::vector<std::string> columns{"time_s",
+                                     "dt_s",
+                                     "ppe_iterations",
+                                     "ppe_residual",
+                                     "kinetic_energy_J",
+                                     "fluid_volume_m3",
+                                     "max_speed_m_s",
+                                     "front_x_m",
+                                     "free_surface_particles",
+                                     "fluid_particles",
+                                     "potential_energy_J",
+                                     "correction_energy_J"};
+    if constexpr (Dim == 2)
+        columns.insert(columns.end(), {"kinetic_energy_J_per_m", "fluid_volume_m2",
+                                       "potential_energy_J_per_m", "correction_energy_J_per_m"});
+    return columns;
+}
+
 } // namespace
 
 template <int Dim>
@@ -44,12 +67,13 @@ template <int Dim> void RunOutputs<Dim>::open_series(const std::vector<std::int6
                         setup_.datum_z),
             "correction_energy_J: change of kinetic + potential energy made since the start "
             "by the wall guard, collision and shifting steps (<= 0: they only remove "
-            "energy)"},
-        std::vector<std::string>{"time_s", "dt_s", "ppe_iterations", "ppe_residual",
-                                 "kinetic_energy_J", "fluid_volume_m3", "max_speed_m_s",
-                                 "front_x_m", "free_surface_particles", "fluid_particles",
-                                 "potential_energy_J", "correction_energy_J"},
-        at(0));
+            "energy)" +
+                std::string(Dim == 2 ? "\n2D: kinetic_energy_J, fluid_volume_m3, "
+                                       "potential_energy_J and correction_energy_J hold values "
+                                       "per metre of width, repeated under their 2D units in "
+                                       "the last four columns"
+                                     : "")},
+        series_columns<Dim>(), at(0));
     std::vector<std::string> gauge_cols{"time_s"};
     for (const auto& g : config_.gauges)
         gauge_cols.push_back(g.name + "_level_m");
@@ -106,9 +130,21 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
         config_.front_min_depth > 0 ? config_.front_min_depth : 2.0 * config_.spacing;
     const Real front =
         measure::front_position<Dim>(ps, config_.spacing, min_depth, setup_.front_origin_x);
-    series_->row({t, dt, static_cast<double>(solver.iterations), solver.final_residual, ke, volume,
-                  vmax, front, static_cast<double>(surface), static_cast<double>(ps.n_fluid), pe,
-                  correction_energy});
+    std::vector<double> row{t,
+                            dt,
+                            static_cast<double>(solver.iterations),
+                            solver.final_residual,
+                            ke,
+                            volume,
+                            vmax,
+                            front,
+                            static_cast<double>(surface),
+                            static_cast<double>(ps.n_fluid),
+                            pe,
+                            correction_energy};
+    if constexpr (Dim == 2)
+        row.insert(row.end(), {ke, volume, pe, correction_energy});
+    series_->row(row);
     final_front_ = front;
     // Gauges: level; arrival by the water depth on the gauge's line (level above the bed)
     // and arrival of the front at the gauge's x (both interpolated between samples).

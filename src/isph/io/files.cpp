@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <system_error>
 
 #include <fcntl.h>
@@ -233,6 +234,7 @@ CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& co
     {
         // Restart: keep the first resume_at_bytes bytes (the rows up to the checkpoint), drop
         // the rows a stopped run wrote after it, and append from there.
+        check_resumed_header(columns, resume_at_bytes);
         fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
         if (fd_ < 0)
             throw Error("cannot resume " + path_ + ": " + errno_message(errno));
@@ -268,6 +270,33 @@ CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& co
         pending_ += (i > 0 ? "," : "") + columns[i];
     pending_ += '\n';
     flush();
+}
+
+/// A resumed file must have the columns this run writes: a checkpoint of a build that wrote
+/// other columns would otherwise append rows under the wrong header.
+void CsvWriter::check_resumed_header(const std::vector<std::string>& columns, long size) const
+{
+    std::string expected;
+    for (std::size_t i = 0; i < columns.size(); ++i)
+        expected += (i > 0 ? "," : "") + columns[i];
+    std::ifstream in(path_);
+    if (!in)
+        return; // the open below names the path and the errno
+    std::string line;
+    long offset = 0;
+    while (std::getline(in, line) && offset < size)
+    {
+        offset += static_cast<long>(line.size()) + 1;
+        if (line.empty() || line[0] == '#')
+            continue;
+        if (line == expected)
+            return;
+        break;
+    }
+    throw Error("cannot resume " + path_ + ": its header row is '" + line +
+                "', this build writes '" + expected +
+                "' (the checkpoint was written by a build with other columns: continue "
+                "with that build, or start the run afresh)");
 }
 
 CsvWriter::~CsvWriter()

@@ -83,6 +83,9 @@ public:
     ~CsvWriter();
 
 private:
+    /// Throws unless the file's header row (within its first `size` bytes) is `columns`.
+    void check_resumed_header(const std::vector<std::string>& columns, long size) const;
+
     std::string path_;
     std::size_t columns_ = 0;
     int fd_ = -1;

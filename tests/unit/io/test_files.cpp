@@ -278,3 +278,39 @@ TEST_F(FilesTest, CsvFlushOnAFullDiskNamesThePath)
     expect_error_containing([] { CsvWriter csv("/dev/full", {}, {"a_m"}); },
                             "No space left on device");
 }
+
+TEST_F(FilesTest, CsvResumeKeepsTheRowsUpToTheCheckpointAndAppends)
+{
+    const std::string path = file("resume.csv");
+    long at = 0;
+    {
+        CsvWriter csv(path, {"c"}, {"a_m", "b_s"});
+        csv.row({1.0, 2.0});
+        at = csv.bytes_written();
+        csv.row({3.0, 4.0}); // written after the checkpoint: dropped on resume
+    }
+    {
+        CsvWriter csv(path, {"c"}, {"a_m", "b_s"}, at);
+        csv.row({5.0, 6.0});
+    }
+    EXPECT_EQ(read_text(path), "# c\na_m,b_s\n1,2\n5,6\n");
+}
+
+TEST_F(FilesTest, CsvResumeRefusesAFileWithOtherColumns)
+{
+    // A checkpoint of a build that wrote other columns: appending would put rows of another
+    // width under the old header.
+    const std::string path = file("other.csv");
+    long at = 0;
+    {
+        CsvWriter csv(path, {"c"}, {"a_m", "b_s"});
+        csv.row({1.0, 2.0});
+        at = csv.bytes_written();
+    }
+    expect_error_containing(
+        [&] {
+            CsvWriter csv(path, {"c"}, {"a_m", "b_s", "c_Pa"}, at);
+        },
+        "its header row is 'a_m,b_s', this build writes 'a_m,b_s,c_Pa'");
+    EXPECT_EQ(read_text(path), "# c\na_m,b_s\n1,2\n") << "a refused resume leaves the file";
+}
