@@ -21,9 +21,8 @@ void install_out_of_memory_handler();
 /// (glibc: no mmap for large blocks, no trimming of the heap). Every time step rebuilds the
 /// neighbour lists, the PPE matrix's AMG hierarchy and the Krylov vectors; with glibc's defaults
 /// each block above 32 MB is a fresh mmap whose pages the kernel must fault in and zero on
-/// every step. Measured on the 3D dam break at 254 000 particles: user + system CPU 13.2 ->
-/// 8.7 s over two steps, peak RSS +3.5 %. Call first in main(); no effect with other C libraries
-/// or under AddressSanitizer (its own allocator).
+/// every step (docs/running.md, "Memory pages", gives what it saves). Call first in main(); no
+/// effect with other C libraries or under AddressSanitizer (its own allocator).
 void keep_freed_memory_in_process();
 
 /// The choice a Linux sysfs switch shows in brackets: "always [madvise] never" -> "madvise"

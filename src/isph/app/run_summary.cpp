@@ -170,15 +170,15 @@ void write_summary(const io::CaseConfig& config, const RunParts<Dim>& run, const
             ? wall / (double(steps - run.clock.first_step) * std::max<Index>(1, ps.n_fluid))
             : 0.0;
     j["timing"] = timing;
-    // How idle OpenMP threads wait changes the wall times by 12 % or more
-    // (docs/running.md, "Threads"): the variables that were set go with the timings.
+    // How idle OpenMP threads wait changes the wall times (docs/running.md, "Threads"): the
+    // variables that were set go with the timings.
     nlohmann::json omp_environment = nlohmann::json::object();
     for (const char* name : {"OMP_NUM_THREADS", "OMP_WAIT_POLICY", "GOMP_SPINCOUNT",
                              "OMP_PROC_BIND", "OMP_PLACES", "OMP_DYNAMIC"})
         if (const char* value = std::getenv(name))
             omp_environment[name] = value;
-    // Whether the allocator asked for 2 MB pages changes the first steps' wall time by up to
-    // a tenth (docs/running.md, "Memory pages"): the setting and the kernel's mode go too.
+    // Whether the allocator asked for 2 MB pages changes the first steps' wall time
+    // (docs/running.md, "Memory pages"): the setting and the kernel's mode go too.
     nlohmann::json malloc_environment = nlohmann::json::object();
     if (const char* value = std::getenv("GLIBC_TUNABLES"))
         malloc_environment["GLIBC_TUNABLES"] = value;

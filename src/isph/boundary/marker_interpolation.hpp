@@ -4,9 +4,12 @@
 #pragma once
 
 #include "isph/core/types.hpp"
+#include "isph/sph/lattice_sum.hpp"
 
 #include <Eigen/Dense>
 
+#include <array>
+#include <cmath>
 #include <span>
 
 namespace isph::boundary
@@ -74,17 +77,17 @@ bool linear_marker_weights(const Vec<Dim>& x_v, std::span<const Vec<Dim>> x,
 template <int Dim, class KernelValue>
 Real lattice_moment_determinant(KernelValue&& w, Real support, Real dp, Real h)
 {
-    const int n = static_cast<int>(support / dp) + 2;
     Real sum = 0, s2 = 0;
-    for (int a = -n; a <= n; ++a)
-        for (int b = -n; b <= n; ++b)
-            for (int c = (Dim == 3 ? -n : 0); c <= (Dim == 3 ? n : 0); ++c)
-            {
-                const Real r = dp * std::sqrt(Real(a * a + b * b + c * c));
-                const Real psi = w(r);
-                sum += psi;
-                s2 += psi * (a * dp) * (a * dp) / (h * h);
-            }
+    sph::for_each_lattice_offset<Dim>(static_cast<int>(support / dp) + 2,
+                                      [&](const std::array<int, 3>& o)
+                                      {
+                                          const auto [a, b, c] = o;
+                                          const Real r =
+                                              dp * std::sqrt(Real(a * a + b * b + c * c));
+                                          const Real psi = w(r);
+                                          sum += psi;
+                                          s2 += psi * (a * dp) * (a * dp) / (h * h);
+                                      });
     Real det = 1;
     for (int d = 0; d < Dim; ++d)
         det *= s2 / sum;
