@@ -160,6 +160,15 @@ int main(int argc, char** argv)
                         config.dt ? "fixed" : "adaptive, at rest");
             std::printf("  steps (estimate)  %.15g\n", estimate.steps_estimate);
             std::printf("  memory (estimate) %.1f MB\n", estimate.memory_bytes / 1e6);
+            // A mesh's bounding box in metres: a file in millimetres read with mesh_scale = 1 is
+            // a common mistake, and shows here as a body a thousand times too large.
+            for (const auto& w : config.walls)
+                if (w.mesh)
+                    std::printf("  mesh wall '%s': %s, %zu shell(s), volume %.6g m^3, bounding box "
+                                "[%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g] m\n",
+                                w.name.c_str(), w.mesh->path.c_str(), w.mesh->shells,
+                                w.mesh->volume, w.mesh->lo[0], w.mesh->lo[1], w.mesh->lo[2],
+                                w.mesh->hi[0], w.mesh->hi[1], w.mesh->hi[2]);
             if (estimate.available_bytes)
                 std::printf("  memory available  %.1f MB\n", *estimate.available_bytes / 1e6);
             if (!skip_memory_check)

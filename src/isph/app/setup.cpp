@@ -2,6 +2,7 @@
 
 #include "isph/core/error.hpp"
 #include "isph/geometry/lattice.hpp"
+#include "isph/geometry/mesh_shape.hpp"
 
 #include <fmt/format.h>
 
@@ -55,10 +56,19 @@ template <int Dim> Vec<Dim> vec_from(const std::array<Real, 3>& a)
 }
 
 template <int Dim>
-std::unique_ptr<geometry::Shape<Dim>> make_shape(const std::optional<io::BoxSpec>& box,
-                                                 const std::optional<io::PolygonSpec>& polygon,
-                                                 const io::SourceRef& src)
+std::unique_ptr<geometry::Shape<Dim>>
+make_shape(const std::optional<io::BoxSpec>& box, const std::optional<io::PolygonSpec>& polygon,
+           const io::SourceRef& src, const std::optional<io::MeshSpec>& mesh = {})
 {
+    if (mesh)
+    {
+        // The case reader has read, placed and checked the mesh (a 2D case refuses it there).
+        if constexpr (Dim == 3)
+            if (mesh->mesh)
+                return geometry::make_mesh_shape(*mesh->mesh);
+        throw InputError(src.file, src.line, src.key + ".mesh",
+                         "a mesh wall needs case.dimensions = 3 and a mesh file that was read");
+    }
     if (box)
         return geometry::make_box<Dim>(vec_from<Dim>(box->min), vec_from<Dim>(box->max));
     if (!polygon)
@@ -283,7 +293,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     // Shapes and bodies, one per [[wall]].
     for (const auto& w : config.walls)
     {
-        s.wall_shapes.push_back(make_shape<Dim>(w.box, w.polygon, w.source));
+        s.wall_shapes.push_back(make_shape<Dim>(w.box, w.polygon, w.source, w.mesh));
         s.wall_fluid_inside.push_back(w.side == io::WallSpec::Side::inside);
         bodies::WallBody<Dim> b;
         b.name = w.name;

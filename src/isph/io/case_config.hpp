@@ -6,9 +6,15 @@
 #include "isph/core/types.hpp"
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+namespace isph::geometry
+{
+struct TriangleMesh;
+}
 
 namespace isph::io
 {
@@ -47,12 +53,29 @@ struct FluidRegionSpec
     SourceRef source;
 };
 
+/// A wall's triangle mesh (3D): the file as the case names it, and the mesh read, placed in the
+/// case's frame ([[wall]] mesh_scale, mesh_rotation, mesh_translation) and checked.
+struct MeshSpec
+{
+    std::string file;       ///< as written (relative to the case file's folder, or absolute)
+    std::string path;       ///< the file read
+    std::uint64_t hash = 0; ///< FNV-1a of the file's bytes (the resolved case names it)
+    std::size_t shells = 0; ///< closed shells
+    Real volume = 0;        ///< m^3
+    std::array<Real, 3> lo{0, 0, 0}, hi{0, 0, 0};       ///< bounding box after placing, m
+    std::shared_ptr<const geometry::TriangleMesh> mesh; ///< placed and checked
+};
+
 /// One [[wall]] table.
 struct WallSpec
 {
     std::string name;
     std::optional<BoxSpec> box;
     std::optional<PolygonSpec> polygon;
+    std::optional<MeshSpec> mesh;
+    Real mesh_scale = 1;                           ///< factor from the file's unit to metres
+    std::array<Real, 3> mesh_rotation{0, 0, 0};    ///< degrees about x, then y, then z
+    std::array<Real, 3> mesh_translation{0, 0, 0}; ///< m, applied after scale and rotation
     enum class Side
     {
         inside,  ///< a container: fluid inside the shape, wall particles outside it

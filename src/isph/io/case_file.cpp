@@ -9,8 +9,10 @@
 #include "isph/io/case_schema.hpp"
 
 #include "isph/core/error.hpp"
+#include "isph/geometry/mesh.hpp"
 #include "isph/geometry/shape.hpp"
 
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -640,20 +642,112 @@ PolygonSpec read_polygon(const Reader& r, const toml::node& n, const std::string
     return p;
 }
 
-/// Exactly one of box / polygon (+ extrude in 3D) of a [[fluid_region]] or [[wall]].
-void read_shape(const Table& t, std::optional<BoxSpec>& box, std::optional<PolygonSpec>& polygon)
+/// FNV-1a, 64 bits, of a file's bytes (the resolved case names a mesh file's contents).
+std::uint64_t file_hash(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (char c; in.get(c);)
+        h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
+    return h;
+}
+
+/// The [[wall]] mesh key: its file name now; the file is read once the placing keys are read.
+std::optional<MeshSpec> read_mesh_key(const Table& t)
+{
+    const Reader& r = t.reader();
+    const toml::node* m = t.get("mesh");
+    t.handled("mesh");
+    if (m == nullptr)
+        return std::nullopt;
+    const auto file = m->value<std::string>();
+    if (!file || file->empty())
+        r.fail(m, t.key("mesh"),
+               "wrong type: expected the name of a mesh file (a string ending in .stl or .obj), "
+               "found " +
+                   found(*m));
+    if (r.dims != 3)
+        r.fail(m, t.key("mesh"),
+               "a mesh wall needs case.dimensions = 3; a 2D case gives the wall's x-z section as "
+               "a 'polygon'");
+    MeshSpec spec;
+    spec.file = *file;
+    return spec;
+}
+
+/// Read, place and check the wall's mesh file (relative to the case file's folder), so that
+/// `isph check` refuses what the set-up would; the errors name the case file, line and key.
+void load_mesh(const Table& t, WallSpec& w)
+{
+    const Reader& r = t.reader();
+    const toml::node* m = t.get("mesh");
+    if (!w.mesh)
+    {
+        for (const char* k : {"mesh_scale", "mesh_rotation", "mesh_translation"})
+            if (const toml::node* n = t.get(k))
+                r.fail(n, t.key(k), "'" + std::string(k) + "' applies only to a 'mesh' wall");
+        return;
+    }
+    MeshSpec& spec = *w.mesh;
+    const std::filesystem::path file(spec.file);
+    spec.path = (file.is_absolute() ? file : std::filesystem::path(r.file()).parent_path() / file)
+                    .lexically_normal()
+                    .string();
+    try
+    {
+        const geometry::TriangleMesh raw = geometry::read_mesh(spec.path);
+        auto placed = std::make_shared<geometry::TriangleMesh>(
+            geometry::placed(raw, w.mesh_scale, w.mesh_rotation, w.mesh_translation));
+        const geometry::MeshSummary sum = geometry::check_solid_mesh(*placed);
+        spec.shells = sum.shells;
+        spec.volume = sum.volume;
+        for (std::size_t d = 0; d < 3; ++d)
+        {
+            spec.lo[d] = sum.lo[static_cast<int>(d)];
+            spec.hi[d] = sum.hi[static_cast<int>(d)];
+        }
+        spec.mesh = std::move(placed);
+    }
+    catch (const InputError& e)
+    {
+        std::string what = e.what();
+        if (what.rfind(spec.path, 0) != 0 && what.find("'" + spec.path + "'") == std::string::npos)
+            what = "mesh file '" + spec.path + "': " + what;
+        r.fail(m, t.key("mesh"), what);
+    }
+    spec.hash = file_hash(spec.path);
+}
+
+/// Exactly one of box / polygon (+ extrude in 3D) / mesh (walls only: `mesh` given) of a
+/// [[fluid_region]] or [[wall]].
+void read_shape(const Table& t, std::optional<BoxSpec>& box, std::optional<PolygonSpec>& polygon,
+                std::optional<MeshSpec>* mesh = nullptr)
 {
     const Reader& r = t.reader();
     const toml::node* b = t.get("box");
     const toml::node* p = t.get("polygon");
     const toml::node* e = t.get("extrude");
+    const toml::node* m = mesh != nullptr ? t.get("mesh") : nullptr;
     if (b != nullptr && p != nullptr)
         r.fail(p, t.key("polygon"),
                "give exactly one of 'box' and 'polygon', found both (box at line " +
                    std::to_string(r.line_of(b)) + ")");
+    if (m != nullptr && (b != nullptr || p != nullptr))
+        r.fail(m, t.key("mesh"),
+               std::string("give exactly one of 'box', 'polygon' and 'mesh', found 'mesh' and ") +
+                   (b != nullptr ? "'box'" : "'polygon'") + " (line " +
+                   std::to_string(r.line_of(b != nullptr ? b : p)) + ")");
+    if (m != nullptr)
+    {
+        if (e != nullptr)
+            r.fail(e, t.key("extrude"), "'extrude' applies only to a 'polygon', not to a 'mesh'");
+        *mesh = read_mesh_key(t);
+        return;
+    }
     if (b == nullptr && p == nullptr)
         t.missing("box", "give exactly one of 'box' = { min = " + layout(r.dims) +
-                             ", max = " + layout(r.dims) + " } or 'polygon' = [[x, z], ...]");
+                             ", max = " + layout(r.dims) + " } or 'polygon' = [[x, z], ...]" +
+                             (mesh != nullptr ? " or 'mesh' = \"file.stl\" (3D)" : ""));
     if (e != nullptr && r.dims == 2)
         r.fail(e, t.key("extrude"), "'extrude' is only valid in 3D (case.dimensions = 2)");
     if (b != nullptr)
@@ -923,13 +1017,14 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
         WallSpec w;
         read(t, w, "name");
         wall_names.add(t, w.name);
-        read_shape(t, w.box, w.polygon);
+        read_shape(t, w.box, w.polygon, &w.mesh);
         read(t, w, "side");
         read(t, w, "open_top");
         if (w.open_top && w.side == WallSpec::Side::outside)
             r.fail(t.get("open_top"), t.key("open_top"),
                    "open_top = true is only valid for a container (side = \"inside\")");
         read_rest(t, w);
+        load_mesh(t, w);
         w.source = source_ref(t);
         c.walls.push_back(std::move(w));
     }
@@ -957,7 +1052,14 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     for (const auto& f : c.fluid_regions)
         extend_z(f.box, f.polygon);
     for (const auto& w : c.walls)
+    {
         extend_z(w.box, w.polygon);
+        if (w.mesh)
+        {
+            z_lo = std::min(z_lo, w.mesh->lo[2]);
+            z_hi = std::max(z_hi, w.mesh->hi[2]);
+        }
+    }
     const Real height = z_hi - z_lo;
     UniqueNames gauge_names("gauge");
     for (const auto& t : array_section(r, root, "gauge"))
@@ -1374,6 +1476,20 @@ std::string resolved_case_toml(const CaseConfig& c)
                            {
                                if (shape(k, w.box, w.polygon))
                                    return;
+                               if (k.key == "mesh")
+                               {
+                                   if (w.mesh)
+                                       os << "mesh = " << schema::toml_string(w.mesh->file)
+                                          << "\n# mesh: " << fmt::format("{:016x}", w.mesh->hash)
+                                          << " (FNV-1a of the file's bytes)\n";
+                                   return;
+                               }
+                               if (k.key.starts_with("mesh_"))
+                               {
+                                   if (w.mesh)
+                                       line(k, k.bind.get(&w));
+                                   return;
+                               }
                                if (k.key == "open_top") // containers only
                                {
                                    if (w.side == WallSpec::Side::inside)

@@ -283,8 +283,8 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
     for (const auto& k : schema::keys())
     {
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
-            k.key == "dt")
-            continue; // the minimal case has boxes and an adaptive step
+            k.key.starts_with("mesh") || k.key == "dt")
+            continue; // the minimal case has boxes (no mesh) and an adaptive step
         EXPECT_NE(resolved.find("\n" + std::string(k.key) + " = "), std::string::npos)
             << name_of(k) << " missing in\n"
             << resolved;
