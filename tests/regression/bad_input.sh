@@ -50,6 +50,73 @@ expect bow_tie         "key 'wall\[1\].polygon': the polygon edges 0 and 2 .* in
 name = "bow"\
 polygon = [[1.0, 0.1], [1.2, 0.3], [1.2, 0.1], [1.0, 0.3]]\
 side = "outside"'
+# Mesh walls (3D): a closed cube (OBJ, 1 x 2 x 3 units, placed at 5 cm per unit) is valid; a
+# missing face, a flipped face and two overlapping shells are each refused naming the problem.
+cube_v='v 0 0 0
+v 1 0 0
+v 1 2 0
+v 0 2 0
+v 0 0 3
+v 1 0 3
+v 1 2 3
+v 0 2 3'
+cube_f='f 1 4 3 2
+f 5 6 7 8
+f 1 2 6 5
+f 2 3 7 6
+f 3 4 8 7
+f 4 1 5 8'
+printf '%s\n%s\n' "$cube_v" "$cube_f" > "$out/cube.obj"
+printf '%s\n%s\n' "$cube_v" "$(echo "$cube_f" | sed '$d')" > "$out/cube_open.obj"
+printf '%s\n%s\n' "$cube_v" "$(echo "$cube_f" | sed 's/^f 2 3 7 6$/f 6 7 3 2/')" > "$out/cube_flipped.obj"
+printf '%s\n%s\n%s\n%s\n' "$cube_v" "$cube_f" "$(echo "$cube_v" | awk '{print $1, $2 + 0.5, $3 + 0.5, $4 + 0.5}')" \
+  "$(echo "$cube_f" | awk '{print $1, $2 + 8, $3 + 8, $4 + 8, $5 + 8}')" > "$out/cube_two.obj"
+mesh_case() { # name, mesh file
+  cat > "$out/$1.toml" <<TOML
+[case]
+name = "$1"
+dimensions = 3
+end_time = 0.1
+[fluid]
+gravity = [0.0, 0.0, -9.81]
+[particles]
+spacing = 0.02
+[time]
+cfl = 0.2
+[[fluid_region]]
+box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.3, 0.1] }
+[[wall]]
+name = "tank"
+box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.3, 0.4] }
+side = "inside"
+open_top = true
+[[wall]]
+name = "block"
+mesh = "$2"
+mesh_scale = 0.05
+mesh_translation = [0.3, 0.05, 0.0]
+side = "outside"
+TOML
+}
+mesh_expect() { # name, mesh file, expected-substring
+  mesh_case "$1" "$2"
+  "$isph" check "$out/$1.toml" > "$out/$1.log" 2>&1
+  local rc=$?
+  if [ $rc -ne 2 ] || ! grep -q -- "$3" "$out/$1.log"; then
+    echo "FAIL $1: exit $rc, want 2 and '$3'; got: $(cat "$out/$1.log")"; fail=1
+  else
+    echo "ok   $1: $(head -1 "$out/$1.log")"
+  fi
+}
+mesh_case mesh_good cube.obj
+"$isph" check "$out/mesh_good.toml" > "$out/mesh_good.out" 2>&1 \
+  && grep -q "mesh wall 'block': .*cube.obj, 1 shell(s), volume 0.00075 m^3, bounding box \[0.3, 0.05, 0\] .. \[0.35, 0.15, 0.15\] m" "$out/mesh_good.out" \
+  && echo "ok   mesh_good: $(grep "mesh wall" "$out/mesh_good.out")" \
+  || { echo "FAIL mesh_good: $(cat "$out/mesh_good.out")"; fail=1; }
+mesh_expect mesh_open cube_open.obj "mesh_open.toml:20: key 'wall\[1\].mesh': .*cube_open.obj.*4 open edges (each on one triangle only: a missing face or a hole), at ("
+mesh_expect mesh_flipped cube_flipped.obj "mesh_flipped.toml:20: key 'wall\[1\].mesh': .*edges whose two triangles run the same way (a flipped face"
+mesh_expect mesh_two_shells cube_two.obj "mesh_two_shells.toml:20: key 'wall\[1\].mesh': .*shells 1 and 2 of the mesh overlap"
+mesh_expect mesh_missing no_such.stl "mesh_missing.toml:20: key 'wall\[1\].mesh': cannot open the mesh file"
 # The line numbers above are those of the seed case file; the key must be named in every case.
 for f in "$out"/*.log; do grep -q "\.toml" "$f" || { echo "FAIL: no file name in $f"; fail=1; }; done
 # An output folder that cannot be created is bad input too (exit 2, naming --out and the path).
