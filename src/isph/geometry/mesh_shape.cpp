@@ -2,9 +2,9 @@
 //
 // Hand-written rather than Embree's rtcPointQuery: Embree traverses its tree but leaves the
 // closest point on a triangle and the inside test to a user callback, i.e. the parts written
-// here, and adds a large ISA-specific dependency for a set-up step that takes a fraction of a
-// second (the tree below answers 1e6 queries on a 1e4-triangle mesh in about a second on one
-// core). docs/geometry.md compares the options.
+// here, and adds a large ISA-specific dependency for a set-up step (the tree below answers 1e6
+// queries on a 2e4-triangle mesh in under 3 s on one core). docs/geometry.md compares the
+// options.
 #include "isph/geometry/mesh_shape.hpp"
 
 #include "isph/core/error.hpp"
