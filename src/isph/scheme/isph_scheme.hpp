@@ -12,6 +12,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -286,6 +287,20 @@ public:
                                          Real dt, SurfaceScratch& scratch) const;
 
 private:
+    /// What step() reports after its last part.
+    StepReport<Dim> step_report(const particles::ParticleSet<Dim>& ps,
+                                const linsolve::SolverReport& solver, Index removed) const;
+    /// Adds a force per wall particle (index k) to its body's load: `force` and the moment
+    /// about the body's moment point into `moment_y`, in wall order (fixed bits).
+    void add_wall_loads(const particles::ParticleSet<Dim>& ps, std::span<const Vec<Dim>> wall_force,
+                        Vec<Dim> bodies::BodyLoad<Dim>::*force,
+                        Real bodies::BodyLoad<Dim>::*moment_y);
+    /// Viscous force on the bodies, minus the wall terms of the predictor's viscous sum, with
+    /// each fluid particle's effective viscosity nu_eff.
+    void add_viscous_loads(const particles::ParticleSet<Dim>& ps, std::span<const Real> nu_eff);
+    /// Pressure force on the bodies from the symmetric fluid-wall pair terms (every body, or
+    /// with surface_force those without surface elements).
+    void add_pair_pressure_loads(const particles::ParticleSet<Dim>& ps);
     /// Pressure force and moment on each body with surface elements (the "surface" method):
     /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
     /// by the wall rows' Neumann condition.
@@ -346,6 +361,15 @@ private:
         Vec<Dim> du = Vec<Dim>::Zero();
     };
     std::vector<std::vector<GuardExchange>> guard_exchanges_; ///< per thread, this step's
+    /// The wall guard of fluid particle i just moved from x_moved_from (move_particles): held
+    /// off each wall body's surface at min_gap, or at its gap before the move where that was
+    /// smaller; counts its corrections into `corrected` and their energy into `energy`, and each
+    /// loss of velocity into the wall into `exchanges`.
+    void hold_off_walls(particles::ParticleSet<Dim>& ps, Index i, const Vec<Dim>& x_moved_from,
+                        Real min_gap, std::vector<GuardExchange>& exchanges, Index& corrected,
+                        Real& energy) const;
+    /// The guard's momentum exchanges of this step as the guard part of the body loads.
+    void add_guard_loads(const particles::ParticleSet<Dim>& ps, Real dt);
     Index unanchored_count_ = 0;
     Real max_shift_ = 0;
     std::vector<Index> unknown_; ///< particle -> PPE unknown, -1 if p is known
