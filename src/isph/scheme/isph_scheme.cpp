@@ -104,6 +104,8 @@ IsphScheme<Dim>::IsphScheme(const SchemeParameters<Dim>& parameters,
     grid_ =
         neighbors::CellGrid<Dim>(parameters_.domain_lo, parameters_.domain_hi, kernel_.support());
     loads_.resize(bodies_.size());
+    pressure_solver_ = linsolve::make_pressure_solver(
+        parameters_.solver, parameters_.amg_reuse_steps, parameters_.amg_reuse_slack);
 }
 
 template <int Dim> void IsphScheme<Dim>::remove_walls_due(particles::ParticleSet<Dim>& ps, Real t)

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "isph/bodies/wall_body.hpp"
-#include "isph/linsolve/amg.hpp"
+#include "isph/linsolve/pressure_solver.hpp"
 #include "isph/linsolve/solver.hpp"
 #include "isph/neighbors/cell_grid.hpp"
 #include "isph/particles/particle_set.hpp"
@@ -104,8 +104,9 @@ template <int Dim> struct SchemeParameters
     /// product and sum is still double (docs/linsolve.md, "Precision of the stored matrices").
     bool single_precision_matrix = true;
     /// AMG hierarchy kept for up to this many PPE solves (1: built every step); a kept one is
-    /// refreshed to the new matrix (AmgHierarchy::refresh_finest) and rebuilt early when its
-    /// solve took more than amg_reuse_slack iterations above the fresh one's (docs/linsolve.md).
+    /// refreshed to the new matrix and rebuilt early when its solve took more than
+    /// amg_reuse_slack iterations above the fresh one's (linsolve::ReusingAmgSolver,
+    /// docs/linsolve.md).
     int amg_reuse_steps = 16;
     int amg_reuse_slack = 4;
     Vec<Dim> domain_lo = Vec<Dim>::Zero(); ///< m, particles outside are removed and counted
@@ -205,40 +206,35 @@ public:
     const std::vector<bodies::BodyLoad<Dim>>& loads() const { return loads_; }
     /// The pressure solution vector of the last step (warm start of the next).
     const std::vector<Real>& ppe_solution() const { return x_; }
+
+    /// The solver of the PPE (linsolve::make_pressure_solver of the parameters unless replaced):
+    /// it owns what is kept between steps (the AMG hierarchy) and its checkpoint state.
+    const linsolve::PressureSolver& pressure_solver() const { return *pressure_solver_; }
+    /// Replaces the PPE solver (another backend); what the old one kept is dropped.
+    void set_pressure_solver(std::unique_ptr<linsolve::PressureSolver> solver)
+    {
+        pressure_solver_ = std::move(solver);
+    }
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
     /// this step depends on nothing the scheme keeps between steps). Always true without AMG
     /// reuse.
-    bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
+    bool preconditioner_fresh_next_step() const { return pressure_solver_->fresh_next_solve(); }
 
-    /// The AMG hierarchy kept for the next step and what its reuse rule counts, by reference,
-    /// for a checkpoint (no copy of the hierarchy at the memory peak): restored into a new
-    /// scheme (restore_preconditioner_state), the next steps give the same bits as here. Null
-    /// where the next solve builds afresh (nothing else is then needed).
-    struct PreconditionerView
-    {
-        const linsolve::AmgHierarchy* hierarchy = nullptr;
-        int age = 0;              ///< solves since the hierarchy was built
-        int fresh_iterations = 0; ///< iterations of the solve that built it
-        int last_iterations = 0;  ///< iterations of the last solve
-        const std::vector<Index>* unknown_of_id = nullptr; ///< each id's PPE unknown
-    };
+    /// The kept AMG hierarchy and its reuse counters, by reference, for a checkpoint
+    /// (linsolve::PreconditionerView; empty where the next solve builds afresh).
+    using PreconditionerView = linsolve::PreconditionerView;
     PreconditionerView preconditioner_view() const
     {
-        if (preconditioner_fresh_next_step())
-            return {};
-        return {amg_.get(), amg_age_, amg_fresh_iterations_, amg_last_iterations_, &unknown_of_id_};
+        return pressure_solver_->preconditioner_view();
     }
-    /// What a checkpoint gives back: the view's contents, the hierarchy as linsolve::AmgState
-    /// (empty: the next solve builds afresh).
-    struct PreconditionerState
-    {
-        std::optional<linsolve::AmgState> hierarchy;
-        int age = 0, fresh_iterations = 0, last_iterations = 0;
-        std::vector<Index> unknown_of_id;
-    };
+    /// What a checkpoint gives back (linsolve::PreconditionerState).
+    using PreconditionerState = linsolve::PreconditionerState;
     /// Takes over a state read from a checkpoint (throws InputError for an inconsistent
     /// hierarchy, see linsolve::AmgHierarchy).
-    void restore_preconditioner_state(PreconditionerState state);
+    void restore_preconditioner_state(PreconditionerState state)
+    {
+        pressure_solver_->restore(std::move(state));
+    }
 
 private:
     /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
@@ -305,11 +301,6 @@ private:
     /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
     /// by the wall rows' Neumann condition.
     void add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt);
-    /// solve_ppe with the AMG hierarchy kept across steps (parameters_.amg_reuse_steps > 1);
-    /// warm_start() refills x_ with the warm start (for a retry).
-    template <class WarmStart>
-    linsolve::SolverReport solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
-                                                 WarmStart&& warm_start);
     /// Call f(i, j, r_ij, grad_w_ij) for every fluid particle i and wall neighbour j, serially
     /// in memory order (fixed summation order for the body loads).
     template <class F> void for_each_fluid_wall_pair(const particles::ParticleSet<Dim>& ps, F&& f)
@@ -381,16 +372,7 @@ private:
     linsolve::CsrMatrix matrix_double_;       ///< or in double (the other one is empty)
     std::vector<Real> rhs_, x_;
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
-    // AMG reuse across steps (parameters_.amg_reuse_steps > 1).
-    std::unique_ptr<linsolve::AmgHierarchy> amg_;
-    bool amg_rebuild_next_ = true;
-    int amg_age_ = 0;              ///< solves since the hierarchy was built
-    int amg_fresh_iterations_ = 0; ///< iterations of the solve that built it
-    int amg_last_iterations_ = 0;  ///< iterations of the last solve
-    /// PPE unknown of each particle id at the last solve (-1: none): maps the kept hierarchy's
-    /// rows to the next step's unknowns.
-    std::vector<Index> unknown_of_id_;
-    std::vector<Index> amg_old_row_; ///< scratch: new unknown -> old unknown
+    std::unique_ptr<linsolve::PressureSolver> pressure_solver_;
     std::vector<bodies::BodyLoad<Dim>> loads_;
     std::array<double, phase_names.size()> seconds_{};
 };

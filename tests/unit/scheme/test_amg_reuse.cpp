@@ -1,5 +1,5 @@
-// The AMG hierarchy's reuse across steps (IsphScheme::solve_ppe_reusing_amg): when a kept
-// hierarchy is rebuilt (ppe.amg_reuse_steps, ppe.amg_reuse_slack; docs/linsolve.md).
+// The AMG hierarchy's reuse across steps (linsolve::ReusingAmgSolver, through IsphScheme): when a
+// kept hierarchy is rebuilt (ppe.amg_reuse_steps, ppe.amg_reuse_slack; docs/linsolve.md).
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
