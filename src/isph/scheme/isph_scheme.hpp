@@ -20,17 +20,26 @@
 namespace isph::scheme
 {
 
-/// Physical and numerical parameters of the scheme (SI).
+/// Standard gravity along -z (the last axis: z in 3D, the vertical of the x-z plane in 2D).
+template <int Dim> Vec<Dim> standard_gravity()
+{
+    Vec<Dim> g = Vec<Dim>::Zero();
+    g[Dim - 1] = -9.81;
+    return g;
+}
+
+/// Physical and numerical parameters of the scheme (SI). Each default is the one a case file
+/// gets for the key it is read from (app/simulation.cpp, parameters_of; docs/case-format.md).
 template <int Dim> struct SchemeParameters
 {
-    Real rho_0 = 1000;                   ///< kg/m^3
-    Real nu = 1e-6;                      ///< m^2/s, laminar kinematic viscosity
-    Real smagorinsky_constant = 0;       ///< C_s; 0 = no eddy viscosity
-    Vec<Dim> gravity = Vec<Dim>::Zero(); ///< m/s^2
-    Real dp = 0.01;                      ///< m
-    Real h = 0.013;                      ///< m
-    sph::KernelType kernel = sph::KernelType::wendland_c2;
-    Real alpha_relax = 0.01;          ///< Asai 2012 relaxation coefficient
+    Real rho_0 = 1000;                          ///< kg/m^3
+    Real nu = 1e-6;                             ///< m^2/s, laminar kinematic viscosity
+    Real smagorinsky_constant = 0;              ///< C_s; 0 = no eddy viscosity
+    Vec<Dim> gravity = standard_gravity<Dim>(); ///< m/s^2
+    Real dp = 0.01;                             ///< m
+    Real h = (Dim == 3 ? 1.3 : 1.2) * 0.01;     ///< m; h / dp 1.2 in 2D, 1.3 in 3D
+    sph::KernelType kernel = sph::KernelType::cubic_spline;
+    Real alpha_relax = 0.05;          ///< Asai 2012 relaxation coefficient
     Real relaxation_reference_dt = 0; ///< s; the fixed dt or max_dt (0: the step's own dt)
     /// Gauge pressure below zero set to zero after the solve (free-surface flows; docs/theory.md).
     bool clamp_negative_pressure = true;
@@ -67,7 +76,7 @@ template <int Dim> struct SchemeParameters
     bool consistent_laplacian = true;
     /// The density relaxation term only for particles without a free-surface neighbour (their
     /// summation density is truncated, not compressed).
-    bool relaxation_full_support_only = true;
+    bool relaxation_full_support_only = false;
     /// Wall rows of the PPE in flux form, p_w = p_v + (rho_0/dt)(u*_v - u_wall).(x_w - x_v), with
     /// the marker's u* on the wall particles in div(u*) (docs/theory.md); false: the hydrostatic
     /// offset rho_0 (g - a).(x_w - x_v) with the mirrored wall velocity in div(u*).

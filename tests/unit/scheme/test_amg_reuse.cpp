@@ -59,6 +59,11 @@ std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
     p.physical_free_surface = false;
     p.free_surface_divergence = 0;
     p.collision_distance = 0.8;
+    // The sequence the rule is tested on: Wendland C2, alpha 0.01, no density relaxation next
+    // to the free surface.
+    p.kernel = sph::KernelType::wendland_c2;
+    p.alpha_relax = 0.01;
+    p.relaxation_full_support_only = true;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
     for (auto& m : ps.mass)

@@ -105,8 +105,9 @@ TEST(Anchor, FullClosedTankIsFreedUnlessOneParticleAnchorsItOnAnyThreadCount)
         {
             omp_set_num_threads(threads);
             auto setup = app::build_setup<2>(config);
-            scheme::IsphScheme<2> scheme(test::basic_parameters<2>(setup, 0.01, 0.013),
-                                         setup.bodies);
+            auto p = test::basic_parameters<2>(setup, 0.01, 0.013);
+            p.kernel = sph::KernelType::wendland_c2; // the scheme this test checks
+            scheme::IsphScheme<2> scheme(p, setup.bodies);
             auto& ps = setup.ps;
             for (auto& m : ps.mass)
                 m = scheme.particle_mass();

@@ -39,6 +39,9 @@ scheme::SchemeParameters<2> collision_parameters(const app::Setup<2>& setup)
 {
     auto p = test::basic_parameters<2>(setup, 0.01, 0.013);
     p.collision_distance = 0.8;
+    // The scheme these tests check: Wendland C2 at h = 1.3 dp, no gravity.
+    p.kernel = sph::KernelType::wendland_c2;
+    p.gravity = Vec<2>::Zero();
     return p;
 }
 
