@@ -292,6 +292,28 @@ public:
                                          Real dt, SurfaceScratch& scratch) const;
 
 private:
+    /// The PPE's free-surface particles with a physical-surface row (surface_row[i] = 1) and
+    /// their B_i^-T n_i (surface_row_normal_); none with physical_free_surface off.
+    void mark_surface_rows(const particles::ParticleSet<Dim>& ps,
+                           std::vector<std::uint8_t>& surface_row);
+    /// unknown_ of every particle; returns the number of unknowns.
+    Index number_unknowns(const particles::ParticleSet<Dim>& ps,
+                          const std::vector<std::uint8_t>& surface_row);
+    /// The PPE matrix's shape, row offsets and storage for m unknowns.
+    template <class Matrix>
+    void size_rows(Matrix& matrix, const particles::ParticleSet<Dim>& ps,
+                   const std::vector<std::uint8_t>& surface_row, Index m);
+    /// Row `row` of the PPE, of particle i, after its diagonal's column: a physical-surface row,
+    /// a fluid row (the stabilised Poisson equation) or a wall row (Neumann through the marker).
+    template <class Matrix>
+    void fill_surface_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i,
+                          Index row);
+    template <class Matrix>
+    void fill_fluid_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i, Index row,
+                        Real dt);
+    template <class Matrix>
+    void fill_wall_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i, Index row,
+                       Real dt);
     /// What step() reports after its last part.
     StepReport<Dim> step_report(const particles::ParticleSet<Dim>& ps,
                                 const linsolve::SolverReport& solver, Index removed) const;
