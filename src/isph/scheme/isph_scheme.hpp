@@ -3,7 +3,7 @@
 #pragma once
 
 #include "isph/bodies/wall_body.hpp"
-#include "isph/linsolve/amg.hpp"
+#include "isph/linsolve/pressure_solver.hpp"
 #include "isph/linsolve/solver.hpp"
 #include "isph/neighbors/cell_grid.hpp"
 #include "isph/particles/particle_set.hpp"
@@ -12,6 +12,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,17 +20,26 @@
 namespace isph::scheme
 {
 
-/// Physical and numerical parameters of the scheme (SI).
+/// Standard gravity along -z (the last axis: z in 3D, the vertical of the x-z plane in 2D).
+template <int Dim> Vec<Dim> standard_gravity()
+{
+    Vec<Dim> g = Vec<Dim>::Zero();
+    g[Dim - 1] = -9.81;
+    return g;
+}
+
+/// Physical and numerical parameters of the scheme (SI). Each default is the one a case file
+/// gets for the key it is read from (app/simulation.cpp, parameters_of; docs/case-format.md).
 template <int Dim> struct SchemeParameters
 {
-    Real rho_0 = 1000;                   ///< kg/m^3
-    Real nu = 1e-6;                      ///< m^2/s, laminar kinematic viscosity
-    Real smagorinsky_constant = 0;       ///< C_s; 0 = no eddy viscosity
-    Vec<Dim> gravity = Vec<Dim>::Zero(); ///< m/s^2
-    Real dp = 0.01;                      ///< m
-    Real h = 0.013;                      ///< m
-    sph::KernelType kernel = sph::KernelType::wendland_c2;
-    Real alpha_relax = 0.01;          ///< Asai 2012 relaxation coefficient
+    Real rho_0 = 1000;                          ///< kg/m^3
+    Real nu = 1e-6;                             ///< m^2/s, laminar kinematic viscosity
+    Real smagorinsky_constant = 0;              ///< C_s; 0 = no eddy viscosity
+    Vec<Dim> gravity = standard_gravity<Dim>(); ///< m/s^2
+    Real dp = 0.01;                             ///< m
+    Real h = (Dim == 3 ? 1.3 : 1.2) * 0.01;     ///< m; h / dp 1.2 in 2D, 1.3 in 3D
+    sph::KernelType kernel = sph::KernelType::cubic_spline;
+    Real alpha_relax = 0.05;          ///< Asai 2012 relaxation coefficient
     Real relaxation_reference_dt = 0; ///< s; the fixed dt or max_dt (0: the step's own dt)
     /// Gauge pressure below zero set to zero after the solve (free-surface flows; docs/theory.md).
     bool clamp_negative_pressure = true;
@@ -66,7 +76,7 @@ template <int Dim> struct SchemeParameters
     bool consistent_laplacian = true;
     /// The density relaxation term only for particles without a free-surface neighbour (their
     /// summation density is truncated, not compressed).
-    bool relaxation_full_support_only = true;
+    bool relaxation_full_support_only = false;
     /// Wall rows of the PPE in flux form, p_w = p_v + (rho_0/dt)(u*_v - u_wall).(x_w - x_v), with
     /// the marker's u* on the wall particles in div(u*) (docs/theory.md); false: the hydrostatic
     /// offset rho_0 (g - a).(x_w - x_v) with the mirrored wall velocity in div(u*).
@@ -103,8 +113,9 @@ template <int Dim> struct SchemeParameters
     /// product and sum is still double (docs/linsolve.md, "Precision of the stored matrices").
     bool single_precision_matrix = true;
     /// AMG hierarchy kept for up to this many PPE solves (1: built every step); a kept one is
-    /// refreshed to the new matrix (AmgHierarchy::refresh_finest) and rebuilt early when its
-    /// solve took more than amg_reuse_slack iterations above the fresh one's (docs/linsolve.md).
+    /// refreshed to the new matrix and rebuilt early when its solve took more than
+    /// amg_reuse_slack iterations above the fresh one's (linsolve::ReusingAmgSolver,
+    /// docs/linsolve.md).
     int amg_reuse_steps = 16;
     int amg_reuse_slack = 4;
     Vec<Dim> domain_lo = Vec<Dim>::Zero(); ///< m, particles outside are removed and counted
@@ -204,40 +215,35 @@ public:
     const std::vector<bodies::BodyLoad<Dim>>& loads() const { return loads_; }
     /// The pressure solution vector of the last step (warm start of the next).
     const std::vector<Real>& ppe_solution() const { return x_; }
+
+    /// The solver of the PPE (linsolve::make_pressure_solver of the parameters unless replaced):
+    /// it owns what is kept between steps (the AMG hierarchy) and its checkpoint state.
+    const linsolve::PressureSolver& pressure_solver() const { return *pressure_solver_; }
+    /// Replaces the PPE solver (another backend); what the old one kept is dropped.
+    void set_pressure_solver(std::unique_ptr<linsolve::PressureSolver> solver)
+    {
+        pressure_solver_ = std::move(solver);
+    }
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
     /// this step depends on nothing the scheme keeps between steps). Always true without AMG
     /// reuse.
-    bool preconditioner_fresh_next_step() const { return !amg_ || amg_rebuild_next_; }
+    bool preconditioner_fresh_next_step() const { return pressure_solver_->fresh_next_solve(); }
 
-    /// The AMG hierarchy kept for the next step and what its reuse rule counts, by reference,
-    /// for a checkpoint (no copy of the hierarchy at the memory peak): restored into a new
-    /// scheme (restore_preconditioner_state), the next steps give the same bits as here. Null
-    /// where the next solve builds afresh (nothing else is then needed).
-    struct PreconditionerView
-    {
-        const linsolve::AmgHierarchy* hierarchy = nullptr;
-        int age = 0;              ///< solves since the hierarchy was built
-        int fresh_iterations = 0; ///< iterations of the solve that built it
-        int last_iterations = 0;  ///< iterations of the last solve
-        const std::vector<Index>* unknown_of_id = nullptr; ///< each id's PPE unknown
-    };
+    /// The kept AMG hierarchy and its reuse counters, by reference, for a checkpoint
+    /// (linsolve::PreconditionerView; empty where the next solve builds afresh).
+    using PreconditionerView = linsolve::PreconditionerView;
     PreconditionerView preconditioner_view() const
     {
-        if (preconditioner_fresh_next_step())
-            return {};
-        return {amg_.get(), amg_age_, amg_fresh_iterations_, amg_last_iterations_, &unknown_of_id_};
+        return pressure_solver_->preconditioner_view();
     }
-    /// What a checkpoint gives back: the view's contents, the hierarchy as linsolve::AmgState
-    /// (empty: the next solve builds afresh).
-    struct PreconditionerState
-    {
-        std::optional<linsolve::AmgState> hierarchy;
-        int age = 0, fresh_iterations = 0, last_iterations = 0;
-        std::vector<Index> unknown_of_id;
-    };
+    /// What a checkpoint gives back (linsolve::PreconditionerState).
+    using PreconditionerState = linsolve::PreconditionerState;
     /// Takes over a state read from a checkpoint (throws InputError for an inconsistent
     /// hierarchy, see linsolve::AmgHierarchy).
-    void restore_preconditioner_state(PreconditionerState state);
+    void restore_preconditioner_state(PreconditionerState state)
+    {
+        pressure_solver_->restore(std::move(state));
+    }
 
 private:
     /// What a point's kernel support holds: the fluid and wall shares sum V_j W, the density
@@ -286,15 +292,46 @@ public:
                                          Real dt, SurfaceScratch& scratch) const;
 
 private:
+    /// The PPE's free-surface particles with a physical-surface row (surface_row[i] = 1) and
+    /// their B_i^-T n_i (surface_row_normal_); none with physical_free_surface off.
+    void mark_surface_rows(const particles::ParticleSet<Dim>& ps,
+                           std::vector<std::uint8_t>& surface_row);
+    /// unknown_ of every particle; returns the number of unknowns.
+    Index number_unknowns(const particles::ParticleSet<Dim>& ps,
+                          const std::vector<std::uint8_t>& surface_row);
+    /// The PPE matrix's shape, row offsets and storage for m unknowns.
+    template <class Matrix>
+    void size_rows(Matrix& matrix, const particles::ParticleSet<Dim>& ps,
+                   const std::vector<std::uint8_t>& surface_row, Index m);
+    /// Row `row` of the PPE, of particle i, after its diagonal's column: a physical-surface row,
+    /// a fluid row (the stabilised Poisson equation) or a wall row (Neumann through the marker).
+    template <class Matrix>
+    void fill_surface_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i,
+                          Index row);
+    template <class Matrix>
+    void fill_fluid_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i, Index row,
+                        Real dt);
+    template <class Matrix>
+    void fill_wall_row(Matrix& matrix, const particles::ParticleSet<Dim>& ps, Index i, Index row,
+                       Real dt);
+    /// What step() reports after its last part.
+    StepReport<Dim> step_report(const particles::ParticleSet<Dim>& ps,
+                                const linsolve::SolverReport& solver, Index removed) const;
+    /// Adds a force per wall particle (index k) to its body's load: `force` and the moment
+    /// about the body's moment point into `moment_y`, in wall order (fixed bits).
+    void add_wall_loads(const particles::ParticleSet<Dim>& ps, std::span<const Vec<Dim>> wall_force,
+                        Vec<Dim> bodies::BodyLoad<Dim>::*force,
+                        Real bodies::BodyLoad<Dim>::*moment_y);
+    /// Viscous force on the bodies, minus the wall terms of the predictor's viscous sum, with
+    /// each fluid particle's effective viscosity nu_eff.
+    void add_viscous_loads(const particles::ParticleSet<Dim>& ps, std::span<const Real> nu_eff);
+    /// Pressure force on the bodies from the symmetric fluid-wall pair terms (every body, or
+    /// with surface_force those without surface elements).
+    void add_pair_pressure_loads(const particles::ParticleSet<Dim>& ps);
     /// Pressure force and moment on each body with surface elements (the "surface" method):
     /// p interpolated at a probe dp/2 off each element into the fluid, carried to the surface
     /// by the wall rows' Neumann condition.
     void add_surface_pressure_loads(const particles::ParticleSet<Dim>& ps, Real dt);
-    /// solve_ppe with the AMG hierarchy kept across steps (parameters_.amg_reuse_steps > 1);
-    /// warm_start() refills x_ with the warm start (for a retry).
-    template <class WarmStart>
-    linsolve::SolverReport solve_ppe_reusing_amg(particles::ParticleSet<Dim>& ps,
-                                                 WarmStart&& warm_start);
     /// Call f(i, j, r_ij, grad_w_ij) for every fluid particle i and wall neighbour j, serially
     /// in memory order (fixed summation order for the body loads).
     template <class F> void for_each_fluid_wall_pair(const particles::ParticleSet<Dim>& ps, F&& f)
@@ -346,6 +383,15 @@ private:
         Vec<Dim> du = Vec<Dim>::Zero();
     };
     std::vector<std::vector<GuardExchange>> guard_exchanges_; ///< per thread, this step's
+    /// The wall guard of fluid particle i just moved from x_moved_from (move_particles): held
+    /// off each wall body's surface at min_gap, or at its gap before the move where that was
+    /// smaller; counts its corrections into `corrected` and their energy into `energy`, and each
+    /// loss of velocity into the wall into `exchanges`.
+    void hold_off_walls(particles::ParticleSet<Dim>& ps, Index i, const Vec<Dim>& x_moved_from,
+                        Real min_gap, std::vector<GuardExchange>& exchanges, Index& corrected,
+                        Real& energy) const;
+    /// The guard's momentum exchanges of this step as the guard part of the body loads.
+    void add_guard_loads(const particles::ParticleSet<Dim>& ps, Real dt);
     Index unanchored_count_ = 0;
     Real max_shift_ = 0;
     std::vector<Index> unknown_; ///< particle -> PPE unknown, -1 if p is known
@@ -357,16 +403,7 @@ private:
     linsolve::CsrMatrix matrix_double_;       ///< or in double (the other one is empty)
     std::vector<Real> rhs_, x_;
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
-    // AMG reuse across steps (parameters_.amg_reuse_steps > 1).
-    std::unique_ptr<linsolve::AmgHierarchy> amg_;
-    bool amg_rebuild_next_ = true;
-    int amg_age_ = 0;              ///< solves since the hierarchy was built
-    int amg_fresh_iterations_ = 0; ///< iterations of the solve that built it
-    int amg_last_iterations_ = 0;  ///< iterations of the last solve
-    /// PPE unknown of each particle id at the last solve (-1: none): maps the kept hierarchy's
-    /// rows to the next step's unknowns.
-    std::vector<Index> unknown_of_id_;
-    std::vector<Index> amg_old_row_; ///< scratch: new unknown -> old unknown
+    std::unique_ptr<linsolve::PressureSolver> pressure_solver_;
     std::vector<bodies::BodyLoad<Dim>> loads_;
     std::array<double, phase_names.size()> seconds_{};
 };

@@ -1,5 +1,5 @@
-// The AMG hierarchy's reuse across steps (IsphScheme::solve_ppe_reusing_amg): when a kept
-// hierarchy is rebuilt (ppe.amg_reuse_steps, ppe.amg_reuse_slack; docs/linsolve.md).
+// The AMG hierarchy's reuse across steps (linsolve::ReusingAmgSolver, through IsphScheme): when a
+// kept hierarchy is rebuilt (ppe.amg_reuse_steps, ppe.amg_reuse_slack; docs/linsolve.md).
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
@@ -59,6 +59,11 @@ std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
     p.physical_free_surface = false;
     p.free_surface_divergence = 0;
     p.collision_distance = 0.8;
+    // The sequence the rule is tested on: Wendland C2, alpha 0.01, no density relaxation next
+    // to the free surface.
+    p.kernel = sph::KernelType::wendland_c2;
+    p.alpha_relax = 0.01;
+    p.relaxation_full_support_only = true;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
     for (auto& m : ps.mass)
