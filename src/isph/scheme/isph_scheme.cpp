@@ -6,6 +6,7 @@
 #include "isph/boundary/marker_interpolation.hpp"
 #include "isph/core/error.hpp"
 #include "isph/scheme/scheme_detail.hpp"
+#include "isph/sph/lattice_sum.hpp"
 #include "isph/sph/operators.hpp"
 
 #include <omp.h>
@@ -46,16 +47,15 @@ void require_converged(const linsolve::SolverReport& solver, Real t, Real tolera
 
 template <int Dim> Real lattice_kernel_sum(const sph::Kernel<Dim>& kernel, Real dp)
 {
-    const int n = static_cast<int>(std::ceil(kernel.support() / dp)) + 1;
     Real sum = 0;
     const Real vol = std::pow(dp, Dim);
-    for (int a = -n; a <= n; ++a)
-        for (int b = -n; b <= n; ++b)
-            for (int c = (Dim == 3 ? -n : 0); c <= (Dim == 3 ? n : 0); ++c)
-            {
-                const Real r2 = dp * dp * (a * a + b * b + c * c);
-                sum += vol * kernel.value(std::sqrt(r2));
-            }
+    sph::for_each_lattice_offset<Dim>(static_cast<int>(std::ceil(kernel.support() / dp)) + 1,
+                                      [&](const std::array<int, 3>& o)
+                                      {
+                                          const auto [a, b, c] = o;
+                                          const Real r2 = dp * dp * (a * a + b * b + c * c);
+                                          sum += vol * kernel.value(std::sqrt(r2));
+                                      });
     return sum;
 }
 
@@ -77,25 +77,25 @@ IsphScheme<Dim>::IsphScheme(const SchemeParameters<Dim>& parameters,
     // sums, so that the symmetric gradient of a linear field is exact on the lattice.
     {
         const Real dp = parameters_.dp, vol = mass_ / parameters_.rho_0;
-        const int n = static_cast<int>(std::ceil(kernel_.support() / dp)) + 1;
         Real m1 = 0, m2 = 0;
-        for (int a = -n; a <= n; ++a)
-            for (int b = -n; b <= n; ++b)
-                for (int c = (Dim == 3 ? -n : 0); c <= (Dim == 3 ? n : 0); ++c)
-                {
-                    if (a == 0 && b == 0 && c == 0)
-                        continue;
-                    Vec<Dim> x_j;
-                    if constexpr (Dim == 2)
-                        x_j = Vec<Dim>(a * dp, b * dp);
-                    else
-                        x_j = Vec<Dim>(a * dp, b * dp, c * dp);
-                    const Vec<Dim> r_ij = -x_j;
-                    const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
-                    m1 += vol * x_j[0] * g[0]; // d(x)/dx = 1 exactly
-                    m2 += 2.0 * vol * sph::laplacian_factor<Dim>(r_ij, g, eta2_) *
-                          (-x_j.squaredNorm()); // lap |x|^2 = 2 Dim exactly
-                }
+        sph::for_each_lattice_offset<Dim>(
+            static_cast<int>(std::ceil(kernel_.support() / dp)) + 1,
+            [&](const std::array<int, 3>& o)
+            {
+                const auto [a, b, c] = o;
+                if (a == 0 && b == 0 && c == 0)
+                    return;
+                Vec<Dim> x_j;
+                if constexpr (Dim == 2)
+                    x_j = Vec<Dim>(a * dp, b * dp);
+                else
+                    x_j = Vec<Dim>(a * dp, b * dp, c * dp);
+                const Vec<Dim> r_ij = -x_j;
+                const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
+                m1 += vol * x_j[0] * g[0]; // d(x)/dx = 1 exactly
+                m2 += 2.0 * vol * sph::laplacian_factor<Dim>(r_ij, g, eta2_) *
+                      (-x_j.squaredNorm()); // lap |x|^2 = 2 Dim exactly
+            });
         gradient_scale_ = 1.0 / m1;
         laplacian_scale_ = 2.0 * Dim / m2;
     }

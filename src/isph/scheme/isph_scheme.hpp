@@ -364,7 +364,8 @@ private:
     /// Pressure interpolation weight s_j of each marker's fluid neighbours, in list order: marker
     /// k's are [marker_weight_offsets_[k], marker_weight_offsets_[k + 1]). The wall rows of the
     /// PPE use them. Only the fluid neighbours, not the whole list: in 3D the walls are half of
-    /// a marker's list, and these weights were 10 % of the memory peak (docs/benchmarks.md).
+    /// a marker's list, and weights for all of it are a large share of the memory peak
+    /// (docs/benchmarks.md).
     std::vector<Real> marker_weights_;
     std::vector<Index> marker_weight_offsets_;
     /// Per wall particle: 1 if its pressure is the Dirichlet p = 0 (dry or free-surface marker).

@@ -60,8 +60,8 @@ void IsphScheme<Dim>::add_pair_pressure_loads(const particles::ParticleSet<Dim>&
     // sum_i sum_w V_i V_w (p_i + p_w) grad_w_iw with the lattice volumes V = dp^D, for which
     // gradient_scale_ was computed (exact for uniform and linear p on the lattice); the masses
     // m = rho_0 dp^D / lattice_sum give V = m / rho = dp^D / lattice_sum instead, hence the
-    // factor lattice_sum^2 (1.021 for Wendland C2 at h/dp = 1.3 in 2D: without it the still tank's
-    // wall force came out 2.1 % low, row by row).
+    // factor lattice_sum^2 (1.021 for Wendland C2 at h/dp = 1.3 in 2D: without it the wall
+    // force of a still tank falls short by that factor).
     // With the surface method, bodies with surface elements get their pressure force from
     // add_surface_pressure_loads instead: the pair sum is exact only on the lattice and drifts
     // with the particle disorder in proportion to the absolute pressure (docs/theory.md).
