@@ -101,6 +101,31 @@ newest=$(ls "$out/keep/checkpoints" | grep '^checkpoint_.*\.bin$' | sort | tail 
 { [ "$kept" -eq 2 ] && [ "$(cat "$out/keep/checkpoints/latest")" = "$newest" ]; } \
   && echo "ok   checkpoint_keep = 2 keeps the newest 2 of 10" \
   || { echo "FAIL: checkpoint_keep = 2 left $kept checkpoints: $(ls "$out/keep/checkpoints")"; fail=1; }
+# 2d. A gate moving by a prescribed law (a 0.03 m obstacle lifted at 1 m/s from 0.05 to 0.15 s,
+#     across the checkpoint at 0.1 s; its load measured): its wall particles are in the
+#     checkpoint, its displacement follows from the law, so the restart is bit-identical too.
+gate_file="$out/gate.toml"
+cat "$src/cases/dambreak_2d.toml" - > "$gate_file" <<'GATE'
+
+[[wall]]
+name = "gate"
+box = { min = [0.3, 0.0], max = [0.33, 0.65] }
+side = "outside"
+measure_force = true
+motion = "prescribed"
+motion_law = "constant_velocity"
+motion_velocity = [0.0, 1.0]
+motion_start = 0.05
+motion_end = 0.15
+GATE
+"$isph" run "$gate_file" --out "$out/gate_straight" "${common[@]}" || { echo "FAIL: gate run"; fail=1; }
+gate_first=$(ls "$out/gate_straight/checkpoints" | grep '^checkpoint_' | head -1)
+cp -r "$out/gate_straight" "$out/gate_restarted"
+"$isph" run "$gate_file" --out "$out/gate_restarted" "${common[@]}" \
+  --restart "$out/gate_restarted/checkpoints/$gate_first" || { echo "FAIL: gate restart"; fail=1; }
+fail_before=$fail
+same "$out/gate_straight" "$out/gate_restarted"
+[ $fail -eq $fail_before ] && echo "ok   a moving gate's restart from $gate_first is bit-identical"
 # 3. Refusals, each exit 2 with a message.
 "$isph" run "$case_file" --out "$out/changed" "${common[@]}" --set ppe.relaxation=0.1 \
   --restart "$out/straight/checkpoints/latest" > "$out/changed.log" 2>&1

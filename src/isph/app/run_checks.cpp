@@ -126,9 +126,10 @@ std::optional<CheckFailure> RunChecks<Dim>::check_time_step(Real dt, Real max_sp
 }
 
 template <int Dim>
-void RunChecks<Dim>::count_leaks(Real t, const particles::ParticleSet<Dim>& ps, bool quiet)
+void RunChecks<Dim>::count_leaks(Real t, const particles::ParticleSet<Dim>& ps,
+                                 const std::vector<bodies::WallBody<Dim>>& bodies, bool quiet)
 {
-    const auto pen = count_particles_inside_walls<Dim>(setup_, ps, 0.5 * config_.spacing);
+    const auto pen = count_particles_inside_walls<Dim>(setup_, bodies, ps, 0.5 * config_.spacing);
     leaks = std::max<std::int64_t>(leaks, pen.inside);
     if (pen.leaked > leaked)
     {

@@ -38,7 +38,8 @@ public:
     std::optional<CheckFailure> check_time_step(Real dt, Real max_speed) const;
     /// Count fluid particles inside walls at a sample; warns (unless quiet) the first time one
     /// has leaked through.
-    void count_leaks(Real t, const particles::ParticleSet<Dim>& ps, bool quiet);
+    void count_leaks(Real t, const particles::ParticleSet<Dim>& ps,
+                     const std::vector<bodies::WallBody<Dim>>& bodies, bool quiet);
     /// summary.json's reason for completed_with_leaks (empty: nothing leaked).
     std::string leak_reason() const;
 

@@ -184,9 +184,11 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
                 probe_row.push_back(0.0);
                 continue;
             }
+            // A moving wall carries its sensor along.
+            const auto& body = scheme_.bodies()[sensor->wall];
             const auto value =
-                scheme_.surface_pressure(ps, measure_grid_, sensor->point, sensor->normal,
-                                         scheme_.bodies()[sensor->wall], dt, scratch);
+                scheme_.surface_pressure(ps, measure_grid_, sensor->point + body.displacement,
+                                         sensor->normal, body, dt, scratch);
             probe_row.push_back(value ? *value : nan_value);
             continue;
         }

@@ -259,6 +259,66 @@ std::vector<std::optional<WallProbe<Dim>>> wall_probes(const io::CaseConfig& con
     return out;
 }
 
+/// A [[wall]]'s prescribed translation (motion = "prescribed"; the reader checked its keys).
+template <int Dim> bodies::PrescribedMotion<Dim> prescribed_motion(const io::WallSpec& w)
+{
+    using M = bodies::PrescribedMotion<Dim>;
+    M m;
+    m.start_time = w.motion_start;
+    m.end_time = w.motion_end ? *w.motion_end : std::numeric_limits<Real>::infinity();
+    if (w.motion_law == "constant_velocity")
+    {
+        m.law = M::Law::constant_velocity;
+        m.velocity = vec_from<Dim>(*w.motion_velocity);
+    }
+    else if (w.motion_law == "sinusoid")
+    {
+        m.law = M::Law::sinusoid;
+        m.amplitude = vec_from<Dim>(*w.motion_amplitude);
+        m.period = *w.motion_period;
+        m.phase = w.motion_phase;
+    }
+    else
+    {
+        m.law = M::Law::table;
+        for (const auto& row : w.motion_table)
+        {
+            m.times.push_back(row[0]);
+            Vec<Dim> d;
+            for (int k = 0; k < Dim; ++k)
+                d[k] = row[us(k) + 1];
+            m.displacements.push_back(d);
+        }
+        m.start_time = m.times.front();
+        m.end_time = m.times.back();
+    }
+    return m;
+}
+
+/// Lowest and highest displacement components of a motion over [t0, t1]: its table rows, or
+/// its window's ends and, for the sinusoid, the amplitude's bound.
+template <int Dim>
+std::pair<Vec<Dim>, Vec<Dim>> swept_range(const bodies::PrescribedMotion<Dim>& m, Real t0, Real t1)
+{
+    Vec<Dim> lo = m.displacement(t0), hi = lo;
+    const auto add = [&](const Vec<Dim>& d)
+    {
+        lo = lo.cwiseMin(d);
+        hi = hi.cwiseMax(d);
+    };
+    add(m.displacement(t1));
+    add(Vec<Dim>::Zero());
+    for (const auto& d : m.displacements)
+        add(d);
+    if (m.law == bodies::PrescribedMotion<Dim>::Law::sinusoid)
+    {
+        const Vec<Dim> a = m.amplitude.cwiseAbs() * (1 + std::abs(std::sin(m.phase)));
+        add(a);
+        add(-a);
+    }
+    return {lo, hi};
+}
+
 } // namespace
 
 /// Does x lie on the fluid side of every wall but `own` (walls removed at t = 0 do not count;
@@ -302,6 +362,8 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
         b.remove_at = w.remove_at;
         b.moment_point =
             w.moment_point ? vec_from<Dim>(*w.moment_point) : s.wall_shapes.back()->centroid();
+        if (w.motion == "prescribed")
+            b.motion = prescribed_motion<Dim>(w);
         s.bodies.push_back(b);
     }
     for (std::size_t w = 0; w < s.bodies.size(); ++w)
@@ -422,6 +484,8 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                 e.normal = -e.normal;
             s.bodies[w].surface.push_back(e);
         }
+        if (s.bodies[w].motion)
+            s.bodies[w].setup_surface = s.bodies[w].surface;
     }
     std::map<std::array<long, 3>, Candidate> walls;
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
@@ -498,6 +562,18 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
         zmin = std::min(zmin, x[Dim - 1]);
         zmax = std::max(zmax, x[Dim - 1]);
         xmax = std::max(xmax, x[0]);
+    }
+    // A moving wall's particles sweep the range of its displacement over the run.
+    for (std::size_t k = 0; k < us(ps.n_wall); ++k)
+    {
+        const auto& body = s.bodies[us(ps.wall_group[k])];
+        if (!body.motion)
+            continue;
+        const auto [d_lo, d_hi] =
+            swept_range<Dim>(*body.motion, config.start_time, config.end_time);
+        const Vec<Dim>& x = ps.position[us(ps.n_fluid) + k];
+        lo = lo.cwiseMin(x + d_lo);
+        hi = hi.cwiseMax(x + d_hi);
     }
     const Real margin = 4.0 * 2.0 * config.smoothing_ratio * dp;
     s.domain_lo = lo - Vec<Dim>::Constant(margin);
@@ -577,6 +653,7 @@ Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x
 
 template <int Dim>
 WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
+                                             const std::vector<bodies::WallBody<Dim>>& bodies,
                                              const particles::ParticleSet<Dim>& ps, Real leak_depth)
 {
     // A closest-point query per particle and wall shape: the largest serial part of the
@@ -591,11 +668,13 @@ WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
 #pragma omp for schedule(static) reduction(+ : inside)
         for (Index i = 0; i < ps.n_fluid; ++i)
         {
-            const auto& x = ps.position[static_cast<std::size_t>(i)];
             for (std::size_t w = 0; w < walls; ++w)
             {
-                if (setup.bodies[w].removed)
+                if (bodies[w].removed)
                     continue;
+                // The shape where its body is now (set-up position + displacement).
+                const Vec<Dim> x =
+                    ps.position[static_cast<std::size_t>(i)] - bodies[w].displacement;
                 const Real sd = setup.wall_shapes[w]->closest(x).signed_distance;
                 const Real depth = setup.wall_fluid_inside[w] ? sd : -sd;
                 if (depth > 0)
@@ -633,8 +712,10 @@ template Setup<3> build_setup<3>(const io::CaseConfig&);
 template Real bed_elevation<2>(const Setup<2>&, const io::CaseConfig&, Real, Real, Real);
 template Real bed_elevation<3>(const Setup<3>&, const io::CaseConfig&, Real, Real, Real);
 template WallPenetration count_particles_inside_walls<2>(const Setup<2>&,
+                                                         const std::vector<bodies::WallBody<2>>&,
                                                          const particles::ParticleSet<2>&, Real);
 template WallPenetration count_particles_inside_walls<3>(const Setup<3>&,
+                                                         const std::vector<bodies::WallBody<3>>&,
                                                          const particles::ParticleSet<3>&, Real);
 
 } // namespace isph::app

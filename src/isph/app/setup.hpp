@@ -63,9 +63,11 @@ struct WallPenetration
 
 /// Count the fluid particles on the solid side of a wall surface, and those deeper than
 /// `leak_depth` (m): a particle a fraction of dp across the surface is the wall guard's margin,
-/// one deeper than dp / 2 sits among the wall particles and has leaked.
+/// one deeper than dp / 2 sits among the wall particles and has leaked. `bodies` (the scheme's)
+/// say which walls are removed and where a moving one is.
 template <int Dim>
 WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
+                                             const std::vector<bodies::WallBody<Dim>>& bodies,
                                              const particles::ParticleSet<Dim>& ps,
                                              Real leak_depth);
 

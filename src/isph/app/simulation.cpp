@@ -189,6 +189,8 @@ private:
         outputs_.open_series(nullptr);
         clock_.t = config_.start_time;
         clock_.first_time = clock_.t;
+        // Prescribed bodies where their motion has them at the start time.
+        scheme_.place_bodies(ps, clock_.t, true);
         // Initial state: neighbours and density for the first measurement.
         scheme_.update_neighbors(ps);
         scheme_.compute_density(ps);
@@ -205,6 +207,9 @@ private:
     void resume()
     {
         checkpointer_.restore(options_.restart, parts(), options_.quiet);
+        // The checkpoint holds the wall particles where they are; the bodies' displacements
+        // (surface elements, exact shapes) follow from their laws at its time.
+        scheme_.place_bodies(setup_.ps, clock_.t, false);
         io::write_file_atomic(out_ + "/case.resolved.toml", io::resolved_case_toml(config_));
     }
 
@@ -266,7 +271,7 @@ private:
                  const std::vector<bodies::BodyLoad<Dim>>& loads)
     {
         outputs_.measure(clock_.t, dt, solver, loads, stats_.correction_energy_total);
-        checks_.count_leaks(clock_.t, setup_.ps, options_.quiet);
+        checks_.count_leaks(clock_.t, setup_.ps, scheme_.bodies(), options_.quiet);
     }
 
     /// The series rows every series_interval, the frames every vtk_interval, and both at the

@@ -1,8 +1,11 @@
 // bodies: a [[wall]] as a body: its boundary condition, motion and the fluid's load on it.
 #pragma once
 
+#include "isph/bodies/motion.hpp"
 #include "isph/core/types.hpp"
 #include "isph/geometry/shape.hpp"
+
+#include <optional>
 
 #include <string>
 #include <vector>
@@ -21,6 +24,14 @@ template <int Dim> struct WallBody
     bool removed = false;
     Vec<Dim> velocity = Vec<Dim>::Zero();     ///< m/s, rigid translation (fixed walls: 0)
     Vec<Dim> acceleration = Vec<Dim>::Zero(); ///< m/s^2, enters the Neumann pressure condition
+    /// A prescribed translation (docs/bodies.md); empty: the wall is fixed.
+    std::optional<PrescribedMotion<Dim>> motion;
+    /// m, the body's translation from its set-up position now: its wall particles, markers,
+    /// surface elements and exact shape are the set-up ones moved by it.
+    Vec<Dim> displacement = Vec<Dim>::Zero();
+    Vec<Dim> previous_displacement = Vec<Dim>::Zero(); ///< m, at the step's start
+    /// The surface elements at the set-up position (moving bodies: surface = these + displacement).
+    std::vector<geometry::SurfaceElement<Dim>> setup_surface;
     /// Wetted-surface elements for the pressure force (measure_force bodies only), normals
     /// pointing into the fluid: F_p = -sum p(x_e) n_e A_e (docs/theory.md, "Body forces").
     std::vector<geometry::SurfaceElement<Dim>> surface;

@@ -88,6 +88,17 @@ struct WallSpec
     std::optional<std::array<Real, 3>> moment_point;
     /// Time [s] at which this wall is removed (gate opened at once); < 0: never.
     Real remove_at = -1;
+    /// Rigid motion (docs/bodies.md): "fixed", or "prescribed" by motion_law.
+    std::string motion = "fixed";
+    std::string motion_law; ///< "constant_velocity", "table", "sinusoid" (prescribed only)
+    std::optional<std::array<Real, 3>> motion_velocity;  ///< m/s (constant_velocity)
+    Real motion_start = 0;                               ///< s
+    std::optional<Real> motion_end;                      ///< s; empty: never
+    std::optional<std::array<Real, 3>> motion_amplitude; ///< m (sinusoid)
+    std::optional<Real> motion_period;                   ///< s (sinusoid)
+    Real motion_phase = 0;                               ///< rad (sinusoid)
+    /// Rows of t (s) and the displacement (m, dimensions components) of the table law.
+    std::vector<std::array<Real, 4>> motion_table;
     SourceRef source;
 };
 

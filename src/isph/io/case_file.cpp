@@ -718,6 +718,102 @@ void load_mesh(const Table& t, WallSpec& w)
     spec.hash = file_hash(spec.path);
 }
 
+/// A wall's motion keys (docs/bodies.md): each law's own keys, and none of them on a fixed wall.
+void read_motion(const Table& t, WallSpec& w)
+{
+    const Reader& r = t.reader();
+    t.handled("motion_table");
+    static const char* const law_keys[] = {"motion_law",   "motion_velocity",  "motion_start",
+                                           "motion_end",   "motion_amplitude", "motion_period",
+                                           "motion_phase", "motion_table"};
+    if (w.motion == "fixed")
+    {
+        for (const char* k : law_keys)
+            if (const toml::node* n = t.get(k))
+                r.fail(n, t.key(k),
+                       std::string("'") + k +
+                           "' is only valid with motion = \"prescribed\" (this "
+                           "wall is fixed)");
+        return;
+    }
+    if (w.motion_law.empty())
+        t.missing("motion_law", "a prescribed wall needs motion_law = \"constant_velocity\", "
+                                "\"table\" or \"sinusoid\"");
+    // Keys that belong to another law than the one chosen.
+    const auto only_for = [&](const char* k, const std::string& law)
+    {
+        if (const toml::node* n = t.get(k); n != nullptr && w.motion_law != law)
+            r.fail(n, t.key(k),
+                   std::string("'") + k + "' belongs to motion_law = \"" + law + "\", not \"" +
+                       w.motion_law + "\"");
+    };
+    only_for("motion_velocity", "constant_velocity");
+    only_for("motion_amplitude", "sinusoid");
+    only_for("motion_period", "sinusoid");
+    only_for("motion_phase", "sinusoid");
+    only_for("motion_table", "table");
+    if (w.motion_law == "table")
+        for (const char* k : {"motion_start", "motion_end"})
+            if (const toml::node* n = t.get(k))
+                r.fail(n, t.key(k),
+                       std::string("'") + k +
+                           "' does not apply to motion_law = \"table\": its rows "
+                           "give the times");
+    if (w.motion_law == "constant_velocity" && !w.motion_velocity)
+        t.missing("motion_velocity", "motion_law = \"constant_velocity\" needs the velocity " +
+                                         layout(r.dims) + " (m/s)");
+    if (w.motion_law == "sinusoid" && !w.motion_amplitude)
+        t.missing("motion_amplitude",
+                  "motion_law = \"sinusoid\" needs the amplitude " + layout(r.dims) + " (m)");
+    if (w.motion_law == "sinusoid" && !w.motion_period)
+        t.missing("motion_period", "motion_law = \"sinusoid\" needs the period (s, > 0)");
+    if (w.motion_end && !(*w.motion_end > w.motion_start))
+        r.fail(t.get("motion_end"), t.key("motion_end"),
+               "value " + plain_number(*w.motion_end) +
+                   " is out of range: must be > motion_start = " + plain_number(w.motion_start) +
+                   " (s)");
+    if (w.motion_law != "table")
+        return;
+    const toml::node* n = t.get("motion_table");
+    const std::string key = t.key("motion_table");
+    const std::size_t width = 1 + static_cast<std::size_t>(r.dims);
+    const std::string row_what =
+        std::to_string(width) + (r.dims == 3 ? " numbers [t, dx, dy, dz]" : " numbers [t, dx, dz]");
+    if (n == nullptr)
+        t.missing("motion_table", "motion_law = \"table\" needs rows of " + row_what);
+    const auto* a = n->as_array();
+    if (a == nullptr)
+        r.fail(n, key,
+               "wrong type: expected an array of rows of " + row_what + ", found " + found(*n));
+    if (a->size() < 2)
+        r.fail(n, key, "a motion table needs at least 2 rows, found " + std::to_string(a->size()));
+    for (std::size_t i = 0; i < a->size(); ++i)
+    {
+        const std::string row_key = key + "[" + std::to_string(i) + "]";
+        const auto* row = a->get(i)->as_array();
+        if (row == nullptr || row->size() != width)
+            r.fail(a->get(i), row_key,
+                   "expected a row of " + row_what + ", found " + found(*a->get(i)));
+        std::array<Real, 4> v{0, 0, 0, 0};
+        for (std::size_t j = 0; j < width; ++j)
+        {
+            const auto x = row->get(j)->value<double>();
+            if (!x || !std::isfinite(*x))
+                r.fail(row->get(j), row_key,
+                       "expected finite numbers, found " + found(*row->get(j)));
+            v[j] = *x;
+        }
+        if (i > 0 && !(v[0] > w.motion_table.back()[0]))
+            r.fail(a->get(i), row_key,
+                   "the table's times must increase strictly: t = " + plain_number(v[0]) +
+                       " s follows t = " + plain_number(w.motion_table.back()[0]) + " s");
+        if (i == 0 && v[0] < 0)
+            r.fail(a->get(i), row_key,
+                   "the table's first time must be >= 0, found " + plain_number(v[0]));
+        w.motion_table.push_back(v);
+    }
+}
+
 /// Exactly one of box / polygon (+ extrude in 3D) / mesh (walls only: `mesh` given) of a
 /// [[fluid_region]] or [[wall]].
 void read_shape(const Table& t, std::optional<BoxSpec>& box, std::optional<PolygonSpec>& polygon,
@@ -1025,6 +1121,7 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
                    "open_top = true is only valid for a container (side = \"inside\")");
         read_rest(t, w);
         load_mesh(t, w);
+        read_motion(t, w);
         w.source = source_ref(t);
         c.walls.push_back(std::move(w));
     }
@@ -1494,6 +1591,21 @@ std::string resolved_case_toml(const CaseConfig& c)
                                {
                                    if (w.side == WallSpec::Side::inside)
                                        line(k, w.open_top);
+                               }
+                               else if (k.key == "motion_table")
+                               {
+                                   if (w.motion_table.empty())
+                                       return;
+                                   os << "motion_table = [";
+                                   for (std::size_t i = 0; i < w.motion_table.size(); ++i)
+                                   {
+                                       os << (i == 0 ? "[" : ", [");
+                                       for (int j = 0; j <= d; ++j)
+                                           os << (j == 0 ? "" : ", ")
+                                              << toml_real(w.motion_table[i][us(j)]);
+                                       os << "]";
+                                   }
+                                   os << "]\n";
                                }
                                else if (k.key == "slip_ratio")
                                {

@@ -59,7 +59,7 @@ enum class Type
     choice, ///< a string, one of `choices`
     name,   ///< a string of [A-Za-z0-9_-]+
     point,  ///< an array of case.dimensions numbers
-    shape,  ///< box / polygon / extrude: read and written by the shape code
+    shape,  ///< box / polygon / extrude, and a wall's motion_table: read and written by code
 };
 
 /// The default of a key: a value (which may depend on case.dimensions), required, or none (the

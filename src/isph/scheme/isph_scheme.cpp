@@ -254,7 +254,8 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     // The projection step of Asai et al. 2012 over the virtual-marker walls; the numbers are the
     // steps of docs/theory.md, "One time step".
     correction_energy_ = 0;
-    remove_walls_due(ps, t); // gates opened at t
+    remove_walls_due(ps, t);    // gates opened at t
+    set_body_kinematics(t, dt); // prescribed bodies' velocity over the step
     // The state at t^n: neighbours, summation density, free surface, walls from the markers.
     update_neighbors(ps);           // 1
     compute_density(ps);            // 2
@@ -270,8 +271,9 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     // Correct: u^{n+1} = u* - dt grad(p^{n+1}) / rho; the collision of close pairs (optional).
     correct_velocity(ps, dt);  // 8
     collide_particles(ps, dt); // 10
-    // Move: x^{n+1} = x^n + dt u^{n+1} with the wall guard; shifting (optional); particles that
-    // left the domain removed.
+    // Move: the prescribed bodies to t^{n+1}, then x^{n+1} = x^n + dt u^{n+1} with the wall
+    // guard against them; shifting (optional); particles that left the domain removed.
+    move_bodies(ps, t, dt);  // 9
     move_particles(ps, dt);  // 9
     shift_particles(ps, dt); // 10
     const Index removed = remove_escaped(ps);

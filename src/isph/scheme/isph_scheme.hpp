@@ -187,6 +187,16 @@ public:
     /// Particle collision of approaching close pairs (no-op if collision_distance is 0); the
     /// impulse on wall particles goes into the body loads.
     void collide_particles(particles::ParticleSet<Dim>& ps, Real dt);
+    /// Prescribed bodies (docs/bodies.md): their velocity for the step from t, and the
+    /// acceleration that makes v + dt a their velocity at t + dt (the walls' Neumann condition).
+    void set_body_kinematics(Real t, Real dt);
+    /// Prescribed bodies to their displacement at t + dt: wall particles, markers and surface
+    /// elements carried by the change, the exact shape by the displacement.
+    void move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt);
+    /// Prescribed bodies at their displacement at t (a restart, or a start after the motion
+    /// began); `carry_walls` also moves the wall particles and markers there from the set-up
+    /// position (a fresh start; a checkpoint holds them where they are).
+    void place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool carry_walls);
     void move_particles(particles::ParticleSet<Dim>& ps, Real dt);
     /// Fickian shifting of the fluid particles (no-op unless parameters().shifting); the
     /// velocity is carried to the new position by a first-order Taylor correction.

@@ -1,5 +1,6 @@
-// scheme: the move, x^{n+1} = x^n + dt u^{n+1}, with the wall guard, and the walls carried with
-// their bodies; the particles that left the domain.
+// scheme: the move, x^{n+1} = x^n + dt u^{n+1}, with the wall guard; the prescribed bodies'
+// kinematics and the walls carried with them (docs/bodies.md); the particles that left the
+// domain.
 #include "isph/scheme/isph_scheme.hpp"
 
 #include "isph/scheme/scheme_detail.hpp"
@@ -41,15 +42,77 @@ template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<D
     wall_guard_count_ = corrected;
     correction_energy_ += energy;
     add_guard_loads(ps, dt);
-    // Walls translate rigidly with their body's velocity (fixed walls: zero).
+}
+
+template <int Dim> void IsphScheme<Dim>::set_body_kinematics(Real t, Real dt)
+{
+    for (auto& body : bodies_)
+        if (body.motion)
+        {
+            body.velocity = body.motion->velocity_at(t);
+            body.acceleration = (body.motion->velocity_at(t + dt) - body.velocity) / dt;
+        }
+}
+
+template <int Dim>
+void IsphScheme<Dim>::move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt)
+{
+    // The change of each body's position over the step: a prescribed body's d(t + dt) - d(t)
+    // (exact positions at every step); a body given only a velocity moves by dt v.
+    std::vector<Vec<Dim>> change(bodies_.size(), Vec<Dim>::Zero());
+    bool any = false;
+    for (std::size_t b = 0; b < bodies_.size(); ++b)
+    {
+        auto& body = bodies_[b];
+        body.previous_displacement = body.displacement;
+        if (body.motion)
+        {
+            const Vec<Dim> d = body.motion->displacement(t + dt);
+            change[b] = d - body.displacement;
+            body.displacement = d;
+            for (std::size_t e = 0; e < body.surface.size(); ++e)
+                body.surface[e].point = body.setup_surface[e].point + d;
+        }
+        else
+            change[b] = dt * body.velocity;
+        any = any || change[b].squaredNorm() > 0;
+    }
+    if (!any)
+        return;
     for (Index k = 0; k < ps.n_wall; ++k)
     {
-        const auto& body = bodies_[us(ps.wall_group[us(k)])];
-        if (body.velocity.squaredNorm() > 0)
+        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
+        if (c.squaredNorm() > 0)
         {
-            ps.position[us(ps.n_fluid + k)] += dt * body.velocity;
-            ps.marker[us(k)] += dt * body.velocity;
+            ps.position[us(ps.n_fluid + k)] += c;
+            ps.marker[us(k)] += c;
         }
+    }
+}
+
+template <int Dim>
+void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool carry_walls)
+{
+    std::vector<Vec<Dim>> change(bodies_.size(), Vec<Dim>::Zero());
+    for (std::size_t b = 0; b < bodies_.size(); ++b)
+    {
+        auto& body = bodies_[b];
+        if (!body.motion)
+            continue;
+        const Vec<Dim> d = body.motion->displacement(t);
+        change[b] = d - body.displacement;
+        body.displacement = d;
+        body.previous_displacement = d;
+        for (std::size_t e = 0; e < body.surface.size(); ++e)
+            body.surface[e].point = body.setup_surface[e].point + d;
+    }
+    if (!carry_walls)
+        return;
+    for (Index k = 0; k < ps.n_wall; ++k)
+    {
+        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
+        ps.position[us(ps.n_fluid + k)] += c;
+        ps.marker[us(k)] += c;
     }
 }
 
@@ -69,8 +132,14 @@ template <int Dim> Index IsphScheme<Dim>::remove_escaped(particles::ParticleSet<
 }
 
 template void IsphScheme<2>::move_particles(particles::ParticleSet<2>&, Real);
+template void IsphScheme<2>::set_body_kinematics(Real, Real);
+template void IsphScheme<2>::move_bodies(particles::ParticleSet<2>&, Real, Real);
+template void IsphScheme<2>::place_bodies(particles::ParticleSet<2>&, Real, bool);
 template Index IsphScheme<2>::remove_escaped(particles::ParticleSet<2>&);
 template void IsphScheme<3>::move_particles(particles::ParticleSet<3>&, Real);
+template void IsphScheme<3>::set_body_kinematics(Real, Real);
+template void IsphScheme<3>::move_bodies(particles::ParticleSet<3>&, Real, Real);
+template void IsphScheme<3>::place_bodies(particles::ParticleSet<3>&, Real, bool);
 template Index IsphScheme<3>::remove_escaped(particles::ParticleSet<3>&);
 
 } // namespace isph::scheme

@@ -37,16 +37,18 @@ void IsphScheme<Dim>::hold_off_walls(particles::ParticleSet<Dim>& ps, Index i,
         // An obstacle's exact shape where known: a wall particle carries one face's plane,
         // and at a convex corner or edge (the girder's deck edges, the ends of a 3D girder)
         // no wall particle may carry the face a fluid particle is really next to.
-        if (const auto* shape = bodies_[us(ps.wall_group[k])].obstacle_shape)
+        const auto& body = bodies_[us(ps.wall_group[k])];
+        if (const auto* shape = body.obstacle_shape)
         {
-            const auto s = shape->closest(x);
-            const Vec<Dim> away = x - s.point;
+            // The shape at its set-up position; a moving body's is displaced.
+            const auto s = shape->closest(x - body.displacement);
+            const Vec<Dim> away = x - body.displacement - s.point;
             const Real len = away.norm();
             if (len > 1e-9 * parameters_.dp)
             {
                 gap = s.signed_distance;
                 n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
-                gap_before = shape->closest(x_before).signed_distance;
+                gap_before = shape->closest(x_before - body.previous_displacement).signed_distance;
             }
         }
         const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);

@@ -58,7 +58,7 @@ TEST(SetupChecks, CountsParticlesInsideAndThroughWalls)
     auto& ps = setup.ps;
     const Real dp = config.spacing;
     ASSERT_GT(ps.n_fluid, 3);
-    auto nothing = app::count_particles_inside_walls<2>(setup, ps, 0.5 * dp);
+    auto nothing = app::count_particles_inside_walls<2>(setup, setup.bodies, ps, 0.5 * dp);
     EXPECT_EQ(nothing.inside, 0);
     EXPECT_EQ(nothing.leaked, 0);
     EXPECT_EQ(nothing.worst_wall, -1);
@@ -67,16 +67,17 @@ TEST(SetupChecks, CountsParticlesInsideAndThroughWalls)
     ps.position[0] = Vec<2>(0.8 + 0.25 * dp, 0.1);
     ps.position[1] = Vec<2>(0.82, 0.1);
     ps.position[2] = Vec<2>(0.5, -0.7 * dp);
-    const auto p = app::count_particles_inside_walls<2>(setup, ps, 0.5 * dp);
+    const auto p = app::count_particles_inside_walls<2>(setup, setup.bodies, ps, 0.5 * dp);
     EXPECT_EQ(p.inside, 3);
     EXPECT_EQ(p.leaked, 2);
     // One leaked particle in each wall: the first wall with the most is named.
     EXPECT_EQ(p.worst_wall, 0);
     ps.position[3] = Vec<2>(0.82, 0.2);
-    EXPECT_EQ(app::count_particles_inside_walls<2>(setup, ps, 0.5 * dp).worst_wall, 1);
+    EXPECT_EQ(app::count_particles_inside_walls<2>(setup, setup.bodies, ps, 0.5 * dp).worst_wall,
+              1);
     // A removed wall holds nothing.
     setup.bodies[1].removed = true;
-    EXPECT_EQ(app::count_particles_inside_walls<2>(setup, ps, 0.5 * dp).leaked, 1);
+    EXPECT_EQ(app::count_particles_inside_walls<2>(setup, setup.bodies, ps, 0.5 * dp).leaked, 1);
 }
 
 TEST(SetupChecks, RefusesAnObstacleThinnerThanTheSpacing)

@@ -273,6 +273,13 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
                                        "wall[0].slip_ratio=0.5",
                                        "wall[0].moment_point=[0, 0, 0]",
                                        "wall[0].remove_at=1",
+                                       "wall[0].motion=prescribed",
+                                       "wall[0].motion_law=sinusoid",
+                                       "wall[0].motion_amplitude=[0.01, 0, 0]",
+                                       "wall[0].motion_period=1",
+                                       "wall[0].motion_phase=0.5",
+                                       "wall[0].motion_start=0.1",
+                                       "wall[0].motion_end=0.9",
                                        "gauge[0].arrival_depth=0.01",
                                        "probe[0].wall=tank",
                                        "measure.front_min_depth=0.1",
@@ -283,8 +290,10 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
     for (const auto& k : schema::keys())
     {
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
-            k.key.starts_with("mesh") || k.key == "dt")
-            continue; // the minimal case has boxes (no mesh) and an adaptive step
+            k.key.starts_with("mesh") || k.key == "dt" || k.key == "motion_velocity" ||
+            k.key == "motion_table")
+            continue; // the minimal case has boxes (no mesh), an adaptive step and a sinusoidal
+                      // wall (the other laws' keys: PrescribedMotionKeysReadBack)
         EXPECT_NE(resolved.find("\n" + std::string(k.key) + " = "), std::string::npos)
             << name_of(k) << " missing in\n"
             << resolved;
@@ -335,3 +344,77 @@ TEST(CaseSchema, DocumentedTablesMatchTheSchema)
 }
 
 } // namespace
+
+TEST(CaseSchema, PrescribedMotionKeysReadBack)
+{
+    // Each law's keys go into the resolved case, and the resolved case reads back to the same
+    // motion; a fixed wall's resolved case has no motion key (older cases hash the same).
+    const CaseConfig fixed = isph::io::parse_case_string(minimal_3d, "min.toml");
+    EXPECT_EQ(isph::io::resolved_case_toml(fixed).find("motion"), std::string::npos);
+    const CaseConfig moving = isph::io::parse_case_string(
+        minimal_3d, "min.toml",
+        {"wall[0].motion=prescribed", "wall[0].motion_law=constant_velocity",
+         "wall[0].motion_velocity=[0, 0, 1.5]", "wall[0].motion_end=0.2"});
+    const CaseConfig again =
+        isph::io::parse_case_string(isph::io::resolved_case_toml(moving), "resolved.toml");
+    ASSERT_TRUE(again.walls[0].motion_velocity);
+    EXPECT_EQ((*again.walls[0].motion_velocity)[2], 1.5);
+    EXPECT_EQ(*again.walls[0].motion_end, 0.2);
+    const CaseConfig table =
+        isph::io::parse_case_string(minimal_3d, "min.toml",
+                                    {"wall[0].motion=prescribed", "wall[0].motion_law=table",
+                                     "wall[0].motion_table=[[0, 0, 0, 0], [0.5, 0, 0, 0.25]]"});
+    const std::string resolved = isph::io::resolved_case_toml(table);
+    EXPECT_NE(resolved.find("motion_table = [[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 0.25]]"),
+              std::string::npos)
+        << resolved;
+    EXPECT_EQ(isph::io::parse_case_string(resolved, "resolved.toml").walls[0].motion_table,
+              table.walls[0].motion_table);
+}
+
+TEST(CaseSchema, PrescribedMotionKeysAreChecked)
+{
+    // Each refusal names the key and says what is valid.
+    const auto error_of = [](const std::vector<std::string>& overrides)
+    {
+        try
+        {
+            (void)isph::io::parse_case_string(minimal_3d, "min.toml", overrides);
+        }
+        catch (const isph::InputError& e)
+        {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(
+        error_of({"wall[0].motion_law=table"}).find("only valid with motion = \"prescribed\""),
+        std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed"}).find("motion_law"), std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=constant_velocity"})
+                  .find("needs the velocity"),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=sinusoid",
+                        "wall[0].motion_amplitude=[0.1, 0, 0]"})
+                  .find("motion_period"),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=constant_velocity",
+                        "wall[0].motion_velocity=[0, 0, 1]", "wall[0].motion_period=1"})
+                  .find("belongs to motion_law = \"sinusoid\""),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=table",
+                        "wall[0].motion_table=[[0, 0, 0, 0], [0, 0, 0, 1]]"})
+                  .find("must increase strictly"),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=table",
+                        "wall[0].motion_table=[[0, 0, 0], [1, 0, 0]]"})
+                  .find("expected a row of 4 numbers"),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=prescribed", "wall[0].motion_law=constant_velocity",
+                        "wall[0].motion_velocity=[0, 0, 1]", "wall[0].motion_start=0.5",
+                        "wall[0].motion_end=0.2"})
+                  .find("must be > motion_start"),
+              std::string::npos);
+    EXPECT_NE(error_of({"wall[0].motion=free"}).find("must be one of \"fixed\" | \"prescribed\""),
+              std::string::npos);
+}
