@@ -141,3 +141,59 @@ TEST(Buoyancy, MeshedGirderMatchesThePolygonGirder3D)
     EXPECT_NEAR(m.fz, p.fz, 0.005 * buoyancy);
     EXPECT_NEAR(m.fx, p.fx, 0.005 * buoyancy);
 }
+
+TEST(Buoyancy, SubmergedMeshedSphere3D)
+{
+    // A sphere of radius 0.075 m (5 dp) from an STL mesh (5120 triangles), centred in a
+    // 0.3 m cube of still water filled around it (fluid_region around_obstacles): its settled
+    // vertical force is rho g V within 2 %, V the mesh's own volume (0.2 % below the sphere's);
+    // the horizontal forces zero within 1 % of rho g V. Measured: F_z = 1.0003 rho g V.
+    const auto dir = std::filesystem::current_path() / "physics_out" / "buoyancy_sphere_files";
+    std::filesystem::create_directories(dir);
+    const geometry::TriangleMesh mesh = geometry::icosphere(Vec<3>(0.15, 0.15, 0.15), 0.075, 4);
+    geometry::write_binary_stl(mesh, (dir / "sphere.stl").string());
+    const double volume = geometry::check_solid_mesh(mesh).volume;
+    EXPECT_NEAR(volume, 4.0 / 3.0 * 3.14159265358979 * 0.075 * 0.075 * 0.075, 0.005 * volume);
+    const double buoyancy = 1000 * 9.81 * volume; // N
+    const std::string text = R"(
+[case]
+name = "buoyancy_sphere_3d"
+dimensions = 3
+end_time = 0.6
+[fluid]
+gravity = [0.0, 0.0, -9.81]
+[particles]
+spacing = 0.015
+[time]
+cfl = 0.2
+max_dt = 0.004
+[boundary]
+slip_ratio = 1.0
+[[fluid_region]]
+box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.3, 0.3] }
+around_obstacles = true
+[[wall]]
+name = "tank"
+box = { min = [0.0, 0.0, 0.0], max = [0.3, 0.3, 0.45] }
+side = "inside"
+open_top = true
+[output]
+vtk_interval = 0.0
+series_interval = 0.01
+[[wall]]
+name = "ball"
+side = "outside"
+measure_force = true
+mesh = ")" + (dir / "sphere.stl").string() +
+                             "\"\n";
+    const std::string out = physics_test::run_case_text(text, "buoyancy_sphere");
+    const auto f = physics_test::read_csv(out + "/forces.csv");
+    const auto& t = f.at("time_s");
+    const double fz = physics_test::time_mean(t, f.at("ball_fz_N"), 0.3, 0.6);
+    const double fx = physics_test::time_mean(t, f.at("ball_fx_N"), 0.3, 0.6);
+    const double fy = physics_test::time_mean(t, f.at("ball_fy_N"), 0.3, 0.6);
+    RecordProperty("sphere_fz_over_rho_g_V", std::to_string(fz / buoyancy));
+    EXPECT_NEAR(fz, buoyancy, 0.02 * buoyancy);
+    EXPECT_NEAR(fx, 0.0, 0.01 * buoyancy);
+    EXPECT_NEAR(fy, 0.0, 0.01 * buoyancy);
+}

@@ -390,6 +390,11 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                 const Real sd = s.wall_shapes[w]->closest(x).signed_distance;
                 // Distance from the wall surface into the fluid side.
                 const Real d = s.wall_fluid_inside[w] ? -sd : sd;
+                if (d < -0.5 * dp + tol && region.around_obstacles && !s.wall_fluid_inside[w])
+                {
+                    keep = false; // inside an obstacle the region is filled around
+                    break;
+                }
                 if (d < -0.5 * dp + tol)
                 {
                     const auto& src = region.source;

@@ -511,4 +511,47 @@ void write_binary_stl(const TriangleMesh& mesh, const std::string& path)
         throw std::runtime_error("cannot write " + path);
 }
 
+TriangleMesh icosphere(const Vec<3>& centre, Real radius, int levels)
+{
+    const Real g = (1 + std::sqrt(5.0)) / 2;
+    std::vector<Vec<3>> v{{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0},
+                          {0, -1, g}, {0, 1, g}, {0, -1, -g}, {0, 1, -g},
+                          {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+    std::vector<std::array<std::size_t, 3>> t{
+        {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+        {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+        {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+    for (auto& p : v)
+        p.normalize();
+    for (int l = 0; l < levels; ++l)
+    {
+        std::map<std::pair<std::size_t, std::size_t>, std::size_t> mid;
+        const auto middle = [&](std::size_t a, std::size_t b)
+        {
+            const auto key = std::minmax(a, b);
+            const auto it = mid.find(key);
+            if (it != mid.end())
+                return it->second;
+            v.push_back((v[a] + v[b]).normalized());
+            return mid[key] = v.size() - 1;
+        };
+        std::vector<std::array<std::size_t, 3>> next;
+        for (const auto& f : t)
+        {
+            const std::size_t a = middle(f[0], f[1]), b = middle(f[1], f[2]),
+                              c = middle(f[2], f[0]);
+            next.push_back({f[0], a, c});
+            next.push_back({f[1], b, a});
+            next.push_back({f[2], c, b});
+            next.push_back({a, b, c});
+        }
+        t = next;
+    }
+    TriangleMesh m;
+    for (const auto& p : v)
+        m.vertices.push_back(centre + radius * p);
+    m.triangles = t;
+    return m;
+}
+
 } // namespace isph::geometry

@@ -63,4 +63,8 @@ Real winding_number(const TriangleMesh& mesh, const Vec<3>& x,
 /// Write a mesh as a binary STL (tests, tools).
 void write_binary_stl(const TriangleMesh& mesh, const std::string& path);
 
+/// A closed sphere: the icosahedron subdivided `levels` times (20 4^levels triangles, facing
+/// out), its vertices on the sphere of `radius` about `centre`.
+TriangleMesh icosphere(const Vec<3>& centre, Real radius, int levels);
+
 } // namespace isph::geometry

@@ -50,6 +50,9 @@ struct FluidRegionSpec
     std::optional<BoxSpec> box;
     std::optional<PolygonSpec> polygon;
     std::array<Real, 3> velocity{0, 0, 0}; ///< m/s, initial velocity of the region's fluid
+    /// Fill around obstacles: lattice points inside an obstacle (a wall with side = "outside")
+    /// are left out instead of refused.
+    bool around_obstacles = false;
     SourceRef source;
 };
 

@@ -607,6 +607,15 @@ std::vector<Key> make_keys()
          .doc = "initial velocity of the region's fluid (a lattice point in two regions takes "
                 "the first region's)",
          .doc_default = "zero"},
+        {.table = "fluid_region",
+         .key = "around_obstacles",
+         .type = Type::boolean,
+         .def = def(false),
+         .bind = bind<&FluidRegionSpec::around_obstacles>(),
+         .resolved = R::unless_default,
+         .doc = "fill the region around the obstacles inside it (walls with `side = "
+                "\"outside\"`, e.g. a submerged body): their solid is left out. `false`: a "
+                "region overlapping a wall is refused"},
 
         // [[wall]]
         {.table = "wall",

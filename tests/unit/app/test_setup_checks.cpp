@@ -118,3 +118,24 @@ TEST(SetupChecks, WallLayersMustFillTheKernelSupport)
     EXPECT_NE(m.find("key 'particles.smoothing_ratio'"), std::string::npos) << m;
     EXPECT_NE(m.find("4 to 8 layers are needed"), std::string::npos) << m;
 }
+
+TEST(SetupChecks, AFluidRegionFillsAroundObstaclesOnlyWhenAsked)
+{
+    // The fluid box reaching over the plate (x 0.8 to 0.84) is refused, naming the wall; with
+    // around_obstacles = true the plate's solid is left out of it and the rest is fluid.
+    const std::vector<std::string> wide{"fluid_region[0].box={min=[0.0,0.0],max=[1.2,0.2]}"};
+    EXPECT_NE(message_of(tank, wide).find("fluid region overlaps wall 'plate'"), std::string::npos);
+    auto around = wide;
+    around.push_back("fluid_region[0].around_obstacles=true");
+    EXPECT_EQ(message_of(tank, around), "no error");
+    const auto config = io::parse_case_string(tank, "checks.toml", around);
+    const auto setup = app::build_setup<2>(config);
+    const Real dp = config.spacing;
+    for (Index i = 0; i < setup.ps.n_fluid; ++i)
+    {
+        const Real x = setup.ps.position[us(i)][0];
+        EXPECT_FALSE(x > 0.8 && x < 0.84) << "fluid particle inside the plate at x = " << x;
+    }
+    // The box holds (1.2 / dp) (0.2 / dp) lattice points; the plate's 2 x 10 are left out.
+    EXPECT_EQ(setup.ps.n_fluid, static_cast<Index>(std::lround(1.2 / dp * 0.2 / dp)) - 2 * 10);
+}

@@ -79,50 +79,6 @@ TriangleMesh cube(const Vec<3>& lo, const Vec<3>& hi)
     return prism({{lo[0], lo[2]}, {hi[0], lo[2]}, {hi[0], hi[2]}, {lo[0], hi[2]}}, lo[1], hi[1]);
 }
 
-/// Icosahedron subdivided `levels` times, vertices on the sphere of `radius` about `centre`.
-TriangleMesh sphere(const Vec<3>& centre, Real radius, int levels)
-{
-    const Real g = (1 + std::sqrt(5.0)) / 2;
-    std::vector<Vec<3>> v{{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0},
-                          {0, -1, g}, {0, 1, g}, {0, -1, -g}, {0, 1, -g},
-                          {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
-    std::vector<std::array<std::size_t, 3>> t{
-        {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-        {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-        {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-    for (auto& p : v)
-        p.normalize();
-    for (int l = 0; l < levels; ++l)
-    {
-        std::map<std::pair<std::size_t, std::size_t>, std::size_t> mid;
-        const auto middle = [&](std::size_t a, std::size_t b)
-        {
-            const auto key = std::minmax(a, b);
-            const auto it = mid.find(key);
-            if (it != mid.end())
-                return it->second;
-            v.push_back((v[a] + v[b]).normalized());
-            return mid[key] = v.size() - 1;
-        };
-        std::vector<std::array<std::size_t, 3>> next;
-        for (const auto& f : t)
-        {
-            const std::size_t a = middle(f[0], f[1]), b = middle(f[1], f[2]),
-                              c = middle(f[2], f[0]);
-            next.push_back({f[0], a, c});
-            next.push_back({f[1], b, a});
-            next.push_back({f[2], c, b});
-            next.push_back({a, b, c});
-        }
-        t = next;
-    }
-    TriangleMesh m;
-    for (const auto& p : v)
-        m.vertices.push_back(centre + radius * p);
-    m.triangles = t;
-    return m;
-}
-
 std::string error_of(const TriangleMesh& m)
 {
     try
@@ -333,7 +289,8 @@ TEST(MeshShape, SphereSignedDistanceAndLatticeCount)
 {
     const Vec<3> c(0.31, 0.52, 0.23);
     const Real r = 0.1;
-    const TriangleMesh m = sphere(c, r, 4); // 5120 triangles, chord error r (1 - cos) ~ 2e-4 r
+    const TriangleMesh m =
+        geometry::icosphere(c, r, 4); // 5120 triangles, chord error r (1 - cos) ~ 2e-4 r
     const auto s = geometry::make_mesh_shape(m);
     std::mt19937 rng(3);
     std::uniform_real_distribution<Real> u(-0.2, 0.2);

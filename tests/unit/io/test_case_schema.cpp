@@ -270,6 +270,7 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
                                        "ppe.amg_reuse_slack=1",
                                        "shifting.enabled=true",
                                        "fluid_region[0].velocity=[1, 0, 0]",
+                                       "fluid_region[0].around_obstacles=true",
                                        "wall[0].slip_ratio=0.5",
                                        "wall[0].moment_point=[0, 0, 0]",
                                        "wall[0].remove_at=1",
