@@ -254,6 +254,57 @@ std::string listed(std::size_t count, const std::string& what, const std::vector
     return s;
 }
 
+/// Whether triangles (a0, a1, a2) and (b0, b1, b2), sharing no vertex, cross: the interval test
+/// on the line where their planes meet (Moller 1997). Touching (within `eps`, m) and coplanar
+/// triangles count as not crossing: a closed, manifold, consistently oriented surface whose
+/// triangles cross somewhere also has a pair crossing at an angle.
+bool triangles_cross(const std::array<Vec<3>, 3>& a, const std::array<Vec<3>, 3>& b, Real eps)
+{
+    const auto plane_distances = [](const std::array<Vec<3>, 3>& p, const std::array<Vec<3>, 3>& q,
+                                    Vec<3>& n) -> std::array<Real, 3>
+    {
+        n = (p[1] - p[0]).cross(p[2] - p[0]);
+        const Real len = n.norm();
+        n /= len;
+        return {n.dot(q[0] - p[0]), n.dot(q[1] - p[0]), n.dot(q[2] - p[0])};
+    };
+    const auto one_side = [eps](const std::array<Real, 3>& d) {
+        return (d[0] > -eps && d[1] > -eps && d[2] > -eps) ||
+               (d[0] < eps && d[1] < eps && d[2] < eps);
+    };
+    Vec<3> na, nb;
+    const auto db = plane_distances(a, b, na); // b's corners from a's plane
+    if (one_side(db))
+        return false;
+    const auto da = plane_distances(b, a, nb); // a's corners from b's plane
+    if (one_side(da))
+        return false;
+    const Vec<3> line = na.cross(nb);
+    if (!(line.norm() > 1e-12))
+        return false; // coplanar
+    // Each triangle's interval on the line: where its two edges that cross the other's plane
+    // meet it.
+    const auto interval = [&](const std::array<Vec<3>, 3>& p, const std::array<Real, 3>& d)
+    {
+        Real lo = std::numeric_limits<Real>::infinity(), hi = -lo;
+        for (int i = 0; i < 3; ++i)
+        {
+            const int j = (i + 1) % 3;
+            if ((d[i] > 0) == (d[j] > 0))
+                continue;
+            const Real s = d[i] / (d[i] - d[j]);
+            const Real x = line.dot(p[i] + s * (p[j] - p[i]));
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+        }
+        return std::pair{lo, hi};
+    };
+    const auto [a_lo, a_hi] = interval(a, da);
+    const auto [b_lo, b_hi] = interval(b, db);
+    const Real scale = line.norm();
+    return std::min(a_hi, b_hi) - std::max(a_lo, b_lo) > eps * scale;
+}
+
 } // namespace
 
 TriangleMesh read_mesh(const std::string& path)
@@ -482,6 +533,56 @@ MeshSummary check_solid_mesh(const TriangleMesh& m)
                     "itself (merge the shells into one surface)",
                     i + 1, j + 1, inside, i + 1, j + 1, point_text(first)));
         }
+    // No two triangles that share no vertex may cross (a shell cutting through itself, or two
+    // shells crossing): a sweep over the triangles' boxes sorted by their lowest x.
+    {
+        const std::size_t n = m.triangles.size();
+        std::vector<std::array<Vec<3>, 3>> corner(n);
+        std::vector<Vec<3>> box_lo(n), box_hi(n);
+        for (std::size_t t = 0; t < n; ++t)
+        {
+            for (int k = 0; k < 3; ++k)
+                corner[t][us(k)] = m.vertices[m.triangles[t][us(k)]];
+            box_lo[t] = corner[t][0].cwiseMin(corner[t][1]).cwiseMin(corner[t][2]);
+            box_hi[t] = corner[t][0].cwiseMax(corner[t][1]).cwiseMax(corner[t][2]);
+        }
+        std::vector<std::size_t> order(n);
+        std::iota(order.begin(), order.end(), std::size_t{0});
+        std::sort(order.begin(), order.end(),
+                  [&](std::size_t p, std::size_t q) { return box_lo[p][0] < box_lo[q][0]; });
+        const Real eps = 1e-9 * size;
+        std::size_t crossing = 0;
+        std::vector<Vec<3>> where;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+            const std::size_t p = order[i];
+            for (std::size_t j = i + 1; j < n && box_lo[order[j]][0] <= box_hi[p][0] + eps; ++j)
+            {
+                const std::size_t q = order[j];
+                if ((box_lo[q].array() > box_hi[p].array() + eps).any() ||
+                    (box_lo[p].array() > box_hi[q].array() + eps).any())
+                    continue;
+                const auto& tp = m.triangles[p];
+                const auto& tq = m.triangles[q];
+                bool shared = false;
+                for (const std::size_t u : tp)
+                    for (const std::size_t v : tq)
+                        shared = shared || u == v;
+                if (shared || !triangles_cross(corner[p], corner[q], eps))
+                    continue;
+                if (crossing++ < 3)
+                    where.push_back((corner[p][0] + corner[p][1] + corner[p][2]) / 3);
+            }
+        }
+        if (crossing > 0)
+            throw InputError(listed(crossing,
+                                    "pairs of triangles that cross each other (the "
+                                    "surface cuts through itself, or two shells "
+                                    "cross)",
+                                    where) +
+                             "; a solid's surface may not cross itself");
+    }
+
     return s;
 }
 

@@ -50,8 +50,9 @@ struct MeshSummary
 /// hole); non-manifold edges (three or more triangles); edges whose two triangles run the same
 /// way (a flipped face: inconsistent orientation); a shell of negative volume (normals pointing
 /// inwards) or of zero volume; a shell with a vertex inside another shell (overlapping or nested
-/// shells, found by the winding number). Not detected: a shell that cuts through itself, and two
-/// shells that cross without a vertex of either inside the other.
+/// shells, found by the winding number); two triangles sharing no vertex that cross (a shell
+/// cutting through itself, or two shells crossing). Not detected: triangles that share a vertex
+/// and fold through each other there, and coplanar triangles that overlap.
 MeshSummary check_solid_mesh(const TriangleMesh& mesh);
 
 /// Winding number of a closed mesh (or of its triangles `subset`, empty = all) about x: 1

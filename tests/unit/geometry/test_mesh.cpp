@@ -209,6 +209,24 @@ TEST(MeshChecks, BrokenMeshesAreRefusedNamingTheProblem)
                                  "inside shell 2"),
               std::string::npos)
         << error_of(two);
+    // Two shells that cross with no vertex of either inside the other: a bar through a cube.
+    TriangleMesh bar = c;
+    const TriangleMesh b = cube(Vec<3>(-1, 0.4, 0.4), Vec<3>(2, 0.6, 0.6));
+    for (const auto& t : b.triangles)
+        bar.triangles.push_back({t[0] + 8, t[1] + 8, t[2] + 8});
+    bar.vertices.insert(bar.vertices.end(), b.vertices.begin(), b.vertices.end());
+    EXPECT_NE(error_of(bar).find("pairs of triangles that cross each other"), std::string::npos)
+        << error_of(bar);
+    // One shell cutting through itself: the cube's corner (1, 1, 1) pushed down through the
+    // bottom face to (0.4, 0.4, -0.3); its edges, their orientation and a positive volume are
+    // unchanged, only its faces cross.
+    TriangleMesh folded = c;
+    for (auto& v : folded.vertices)
+        if (v == Vec<3>(1, 1, 1))
+            v = Vec<3>(0.4, 0.4, -0.3);
+    EXPECT_NE(error_of(folded).find("cross each other (the surface cuts through itself"),
+              std::string::npos)
+        << error_of(folded);
     // Two shells apart are one valid solid.
     TriangleMesh apart = c;
     const TriangleMesh f = cube(Vec<3>(2, 0, 0), Vec<3>(3, 1, 1));
