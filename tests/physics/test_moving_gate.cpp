@@ -99,4 +99,15 @@ TEST(MovingGate, LiftedAtOneMetrePerSecondTheBoreArrivesLater)
                 a_removed.get<double>(), a_lifted.get<double>());
     EXPECT_GT(a_lifted.get<double>(), a_removed.get<double>() + 0.01);
     EXPECT_EQ(summary_of(lifted)["walls"]["max_fluid_particles_leaked"], 0);
+    // bodies.csv: the gate's reference point (its centroid, z = 0.225 m at rest) rises at 1 m/s
+    // until 0.5 s, then rests; printed with 9 significant digits.
+    const auto bodies = physics_test::read_csv(lifted + "/bodies.csv");
+    const auto& t = bodies.at("time_s");
+    ASSERT_FALSE(t.empty());
+    for (std::size_t k = 0; k < t.size(); ++k)
+    {
+        EXPECT_NEAR(bodies.at("gate_z_m")[k], 0.225 + std::min(t[k], 0.5), 1e-8) << t[k];
+        EXPECT_NEAR(bodies.at("gate_x_m")[k], 0.415, 1e-8);
+        EXPECT_EQ(bodies.at("gate_vz_m_s")[k], t[k] < 0.5 ? 1.0 : 0.0) << t[k];
+    }
 }

@@ -125,6 +125,8 @@ cp -r "$out/gate_straight" "$out/gate_restarted"
   --restart "$out/gate_restarted/checkpoints/$gate_first" || { echo "FAIL: gate restart"; fail=1; }
 fail_before=$fail
 same "$out/gate_straight" "$out/gate_restarted"
+cmp -s "$out/gate_straight/bodies.csv" "$out/gate_restarted/bodies.csv" \
+  || { echo "FAIL: bodies.csv differs after the gate's restart"; fail=1; }
 [ $fail -eq $fail_before ] && echo "ok   a moving gate's restart from $gate_first is bit-identical"
 # 3. Refusals, each exit 2 with a message.
 "$isph" run "$case_file" --out "$out/changed" "${common[@]}" --set ppe.relaxation=0.1 \

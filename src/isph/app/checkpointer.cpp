@@ -117,9 +117,12 @@ template <int Dim> void Checkpointer<Dim>::write(const RunParts<Dim>& run, bool 
               static_cast<std::int64_t>(run.stats.ppe_iterations_max), run.stats.removed_total,
               run.stats.initial_fluid, run.checks.leaks, run.stats.collisions_total,
               run.stats.ppe_preconditioner_builds, run.checks.leaked});
-    c.put("csv_bytes", std::vector<std::int64_t>{run.outputs.series_->bytes_written(),
-                                                 run.outputs.gauges_->bytes_written(),
-                                                 run.outputs.probes_->bytes_written()});
+    std::vector<std::int64_t> csv_bytes{run.outputs.series_->bytes_written(),
+                                        run.outputs.gauges_->bytes_written(),
+                                        run.outputs.probes_->bytes_written()};
+    if (run.outputs.bodies_)
+        csv_bytes.push_back(run.outputs.bodies_->bytes_written());
+    c.put("csv_bytes", csv_bytes);
     // The AMG hierarchy kept for the next step (format version 3): with it a checkpoint
     // can be written after any step and still restart to the same bits.
     const auto pre = with_preconditioner ? run.scheme.preconditioner_view()

@@ -55,7 +55,8 @@ RunOutputs<Dim>::RunOutputs(const io::CaseConfig& config, const Setup<Dim>& setu
 
 template <int Dim> void RunOutputs<Dim>::open_series(const std::vector<std::int64_t>* resume)
 {
-    auto at = [&](std::size_t k) { return resume ? static_cast<long>((*resume)[k]) : -1L; };
+    auto at = [&](std::size_t k)
+    { return resume && k < resume->size() ? static_cast<long>((*resume)[k]) : -1L; };
     const std::string per = Dim == 2 ? " (2D: per metre of width)" : "";
     series_ = std::make_unique<io::CsvWriter>(
         out_ + "/series.csv",
@@ -92,6 +93,28 @@ template <int Dim> void RunOutputs<Dim>::open_series(const std::vector<std::int6
             "pressure on the wall's surface (docs/theory.md, \"Fluid force on a body\"), "
             "nan = dry"},
         probe_cols, at(2));
+    // bodies.csv: the pose and velocity of every wall that moves (docs/outputs.md).
+    static const char* const axes2[] = {"x", "z"};
+    static const char* const axes3[] = {"x", "y", "z"};
+    std::vector<std::string> body_cols{"time_s"};
+    for (const auto& b : scheme_.bodies())
+    {
+        if (!b.motion)
+            continue;
+        for (int d = 0; d < Dim; ++d)
+            body_cols.push_back(b.name + "_" + (Dim == 2 ? axes2 : axes3)[d] + "_m");
+        body_cols.push_back(b.name + "_rot_y_rad");
+        for (int d = 0; d < Dim; ++d)
+            body_cols.push_back(b.name + "_v" + (Dim == 2 ? axes2 : axes3)[d] + "_m_s");
+    }
+    if (body_cols.size() > 1)
+        bodies_ = std::make_unique<io::CsvWriter>(
+            out_ + "/bodies.csv",
+            std::vector<std::string>{
+                "pose and velocity of each moving wall: its reference point (moment_point, by "
+                "default the centroid of its shape) where the wall is now, its rotation about y "
+                "(prescribed walls translate only: 0) and its velocity"},
+            body_cols, at(3));
     if (!resume)
     {
         front_arrival_.assign(config_.gauges.size(), nan_value);
@@ -104,6 +127,8 @@ template <int Dim> void RunOutputs<Dim>::flush_series()
     series_->flush();
     gauges_->flush();
     probes_->flush();
+    if (bodies_)
+        bodies_->flush();
 }
 
 template <int Dim>
@@ -199,6 +224,23 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
             measure::probe_pressure<Dim>(ps, measure_grid_, scheme_.kernel(), x, 0.25));
     }
     probes_->row(probe_row);
+    if (bodies_)
+    {
+        std::vector<double> body_row{t};
+        for (const auto& b : scheme_.bodies())
+        {
+            if (!b.motion)
+                continue;
+            const Vec<Dim> x = b.moment_point + b.displacement;
+            const Vec<Dim> v = b.motion->velocity_at(t);
+            for (int d = 0; d < Dim; ++d)
+                body_row.push_back(x[d]);
+            body_row.push_back(0.0);
+            for (int d = 0; d < Dim; ++d)
+                body_row.push_back(v[d]);
+        }
+        bodies_->row(body_row);
+    }
     // Body loads (in memory; forces.csv is rewritten with raw and filtered columns).
     force_times_.push_back(t);
     std::vector<double> values;

@@ -1,5 +1,6 @@
-// app: what a run writes as it goes: series.csv, gauges.csv, probes.csv (a row per series
-// interval), forces.csv (raw and filtered loads, rewritten whole), and the ParaView frames.
+// app: what a run writes as it goes: series.csv, gauges.csv, probes.csv and, when a wall moves,
+// bodies.csv (a row per series interval), forces.csv (raw and filtered loads, rewritten whole), and
+// the ParaView frames.
 #pragma once
 
 #include "isph/app/setup.hpp"
@@ -78,6 +79,7 @@ private:
     std::string out_;
     neighbors::CellGrid<Dim> measure_grid_;
     std::unique_ptr<io::CsvWriter> series_, gauges_, probes_;
+    std::unique_ptr<io::CsvWriter> bodies_; ///< bodies.csv, when a wall moves
     std::unique_ptr<io::PvdSeries> pvd_, markers_pvd_;
     int frame_ = 0;
     std::vector<double> frame_times_;
