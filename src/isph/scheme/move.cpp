@@ -54,6 +54,35 @@ template <int Dim> void IsphScheme<Dim>::set_body_kinematics(Real t, Real dt)
         }
 }
 
+namespace
+{
+
+/// A body to displacement d: its surface elements follow (moving bodies keep their set-up
+/// elements in setup_surface).
+template <int Dim> void displace_body(bodies::WallBody<Dim>& body, const Vec<Dim>& d)
+{
+    body.displacement = d;
+    for (std::size_t e = 0; e < body.surface.size(); ++e)
+        body.surface[e].point = body.setup_surface[e].point + d;
+}
+
+/// Each wall particle and its marker moved by its body's change of position.
+template <int Dim>
+void carry_walls(particles::ParticleSet<Dim>& ps, const std::vector<Vec<Dim>>& change)
+{
+    for (Index k = 0; k < ps.n_wall; ++k)
+    {
+        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
+        if (c.squaredNorm() > 0)
+        {
+            ps.position[us(ps.n_fluid + k)] += c;
+            ps.marker[us(k)] += c;
+        }
+    }
+}
+
+} // namespace
+
 template <int Dim>
 void IsphScheme<Dim>::move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt)
 {
@@ -69,29 +98,18 @@ void IsphScheme<Dim>::move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real 
         {
             const Vec<Dim> d = body.motion->displacement(t + dt);
             change[b] = d - body.displacement;
-            body.displacement = d;
-            for (std::size_t e = 0; e < body.surface.size(); ++e)
-                body.surface[e].point = body.setup_surface[e].point + d;
+            displace_body(body, d);
         }
         else
             change[b] = dt * body.velocity;
         any = any || change[b].squaredNorm() > 0;
     }
-    if (!any)
-        return;
-    for (Index k = 0; k < ps.n_wall; ++k)
-    {
-        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
-        if (c.squaredNorm() > 0)
-        {
-            ps.position[us(ps.n_fluid + k)] += c;
-            ps.marker[us(k)] += c;
-        }
-    }
+    if (any)
+        carry_walls(ps, change);
 }
 
 template <int Dim>
-void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool carry_walls)
+void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool carry)
 {
     std::vector<Vec<Dim>> change(bodies_.size(), Vec<Dim>::Zero());
     for (std::size_t b = 0; b < bodies_.size(); ++b)
@@ -101,19 +119,11 @@ void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool
             continue;
         const Vec<Dim> d = body.motion->displacement(t);
         change[b] = d - body.displacement;
-        body.displacement = d;
+        displace_body(body, d);
         body.previous_displacement = d;
-        for (std::size_t e = 0; e < body.surface.size(); ++e)
-            body.surface[e].point = body.setup_surface[e].point + d;
     }
-    if (!carry_walls)
-        return;
-    for (Index k = 0; k < ps.n_wall; ++k)
-    {
-        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
-        ps.position[us(ps.n_fluid + k)] += c;
-        ps.marker[us(k)] += c;
-    }
+    if (carry)
+        carry_walls(ps, change);
 }
 
 template <int Dim> Index IsphScheme<Dim>::remove_escaped(particles::ParticleSet<Dim>& ps)
