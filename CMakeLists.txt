@@ -18,6 +18,9 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Bullet (free bodies' dynamics and contact, src/isph/bodies/rigid_world.cpp), double precision.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # isph never reads errno after a math call: without this GCC keeps a branch and a library call
@@ -46,6 +49,9 @@ add_dependencies(isph_lib isph_git_describe)
 target_include_directories(isph_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(isph_lib PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
   OpenMP::OpenMP_CXX CLI11::CLI11 nlohmann_json::nlohmann_json)
+# PRIVATE: only rigid_world.cpp includes Bullet (the header hides it behind a pimpl). An imported
+# target's include directories are SYSTEM ones, so Bullet's headers do not warn.
+target_link_libraries(isph_lib PRIVATE PkgConfig::BULLET)
 target_compile_definitions(isph_lib PUBLIC
   ISPH_VERSION="${PROJECT_VERSION}"
   ISPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}" ISPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")

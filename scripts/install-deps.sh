@@ -6,6 +6,8 @@ packages=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libomp-dev clang libclang-rt-14-dev
   python3-numpy python3-matplotlib python3-vtk9
+  # Bullet physics (double precision): free bodies' dynamics, supports and contact.
+  libbullet-dev
   # AMG candidates compared by bench/ppe_solvers (bench/run --ppe-solvers); isph itself uses its
   # own AMG (src/isph/linsolve/amg.hpp says why) and builds without them.
   libviennacl-dev libhypre-dev

@@ -26,21 +26,21 @@ using Quaternion = Eigen::Quaternion<Real>;
 /// from one advance to the next), so a restart is bit-identical.
 struct RigidState
 {
-    Vec3 centre_of_mass = Vec3::Zero();                  ///< m, world
-    Quaternion orientation = Quaternion::Identity();     ///< body to world since set-up
-    Vec3 velocity = Vec3::Zero();                        ///< m/s of the centre of mass
-    Vec3 angular_velocity = Vec3::Zero();                ///< rad/s, world axes
+    Vec3 centre_of_mass = Vec3::Zero();              ///< m, world
+    Quaternion orientation = Quaternion::Identity(); ///< body to world since set-up
+    Vec3 velocity = Vec3::Zero();                    ///< m/s of the centre of mass
+    Vec3 angular_velocity = Vec3::Zero();            ///< rad/s, world axes
 };
 
 /// A free body as set up (world coordinates at t = 0, orientation identity).
 struct RigidBodySpec
 {
     std::string name;
-    Real mass = 0;                          ///< kg (2D: kg per metre of width), > 0
-    Vec3 centre_of_mass = Vec3::Zero();     ///< m
-    Mat3 inertia = Mat3::Zero();            ///< kg m^2 about the centre of mass, world axes
-    std::vector<Vec3> hull;                 ///< m, points whose convex hull is the collision shape
-    Real friction = 0.5;                    ///< Coulomb coefficient against supports and bed
+    Real mass = 0;                      ///< kg (2D: kg per metre of width), > 0
+    Vec3 centre_of_mass = Vec3::Zero(); ///< m
+    Mat3 inertia = Mat3::Zero();        ///< kg m^2 about the centre of mass, world axes
+    std::vector<Vec3> hull;             ///< m, points whose convex hull is the collision shape
+    Real friction = 0.5;                ///< Coulomb coefficient against supports and bed
 };
 
 /// A bearing (a support) or a stopper (a shear key): a fixed box the body can rest on, slide on,
@@ -68,7 +68,7 @@ struct SupportContact
 /// The free bodies, their supports and the bed, in one Bullet world (exact LCP solver).
 class RigidWorld
 {
-  public:
+public:
     /// planar: 2D run (x-z motion, rotation about y only). gravity: m/s^2, world.
     RigidWorld(bool planar, const Vec3& gravity);
     ~RigidWorld();
@@ -97,8 +97,11 @@ class RigidWorld
     /// Restores which supports are broken (a restart).
     void set_broken(int body, const std::vector<bool>& broken);
     int body_count() const;
+    /// How many contact solves fell back from the exact LCP (Dantzig) to Bullet's iterative
+    /// solver since construction (0 in a healthy run).
+    int solver_fallbacks() const;
 
-  private:
+private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
