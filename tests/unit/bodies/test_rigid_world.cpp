@@ -95,10 +95,10 @@ Real slide(bool planar, const Vec3& gravity, Real mu, Real t, const Vec3& load =
 
 // Free motion: Bullet's semi-implicit Euler integrates a zero force exactly (v unchanged), so
 // linear momentum is exact. The rotation uses the implicit gyroscopic term (one Newton step of
-// backward Euler in the body frame per sub-step): its error in L is O(h) per unit time and
-// dissipative; with h = 1e-4 s over 1 s of a tumbling box (|omega| ~ 3.7 rad/s) the measured drift
-// is under 1e-3 of |L|, and 2e-3 leaves margin. The inertia is given rotated (not diagonal) to
-// exercise the principal-axes frame.
+// backward Euler in the body frame per sub-step), whose error in L is O(h |omega|) over the run
+// and dissipative: with h = 1e-4 s and |omega| = 3.7 rad/s over 1 s of a tumbling box, the
+// measured drift is 6.4e-5 of |L|; 5e-4 allows for other set-ups of the same order. The inertia is
+// given rotated (not diagonal) to exercise the principal-axes frame.
 TEST(RigidWorld, VacuumConservesMomentum3D)
 {
     RigidWorld w(false, Vec3::Zero());
@@ -121,7 +121,7 @@ TEST(RigidWorld, VacuumConservesMomentum3D)
     const RigidState s = w.state(0);
     EXPECT_EQ(s.velocity, s0.velocity);
     EXPECT_NEAR((s.centre_of_mass - b.centre_of_mass - s0.velocity).norm(), 0, 1e-12);
-    EXPECT_LT(drift, 2e-3);
+    EXPECT_LT(drift, 5e-4);
     RecordProperty("angular_momentum_drift", std::to_string(drift));
     std::printf("3D vacuum: max relative drift of L over 1 s: %.3e\n", drift);
     EXPECT_EQ(w.solver_fallbacks(), 0);
@@ -151,8 +151,8 @@ TEST(RigidWorld, VacuumConservesMomentumPlanar)
 // mu): the contact holds the block exactly (the LCP's friction is a hard bound), so 1e-4 m over
 // 1 s only allows for the position correction of the first sub-steps. Sliding (35°): with the
 // exact LCP the friction is mu N from the first sub-step; x = a h^2 n(n+1)/2 under semi-implicit
-// Euler differs from a t^2/2 by 1/n = 2e-4 at n = 2500 sub-steps: 1 % leaves margin for the
-// contact's settling.
+// Euler differs from a t^2/2 by 1/n = 4e-4 at n = 2500 sub-steps (the measured error): 1 %
+// leaves margin for the contact's settling.
 class RigidWorldIncline : public ::testing::TestWithParam<bool>
 {
 };
