@@ -84,6 +84,36 @@ template <int Dim> void Checkpointer<Dim>::write(const RunParts<Dim>& run, bool 
     for (const auto& b : run.scheme.bodies())
         removed.push_back(b.removed ? 1 : 0);
     c.put("bodies_removed", removed);
+    // Free bodies: pose, velocity, the step's kinematics and lagged guard load, broken supports.
+    if (const auto* world = run.scheme.rigid_world())
+    {
+        std::vector<double> state;
+        std::vector<std::uint8_t> broken;
+        for (const auto& b : run.scheme.bodies())
+        {
+            if (b.free_index < 0)
+                continue;
+            const bodies::RigidState& r = b.rigid_state;
+            const auto& q = r.orientation;
+            state.insert(state.end(),
+                         {r.centre_of_mass[0], r.centre_of_mass[1], r.centre_of_mass[2], q.w(),
+                          q.x(), q.y(), q.z(), r.velocity[0], r.velocity[1], r.velocity[2],
+                          r.angular_velocity[0], r.angular_velocity[1], r.angular_velocity[2]});
+            for (int d = 0; d < Dim; ++d)
+                state.insert(state.end(), {b.displacement[d], b.velocity[d], b.acceleration[d],
+                                           b.lagged_guard_force[d]});
+            for (int d = 0; d < Dim * Dim; ++d)
+                state.push_back(b.rotation.data()[d]);
+            for (int a = 0; a < 3; ++a)
+                state.insert(state.end(), {b.angular_velocity[a], b.angular_acceleration[a],
+                                           b.lagged_guard_moment[a]});
+            state.insert(state.end(), {b.supports_lost_since, b.left_supports_at});
+            for (const auto& sc : world->supports(b.free_index))
+                broken.push_back(sc.broken ? 1 : 0);
+        }
+        c.put("free_bodies", state);
+        c.put("free_bodies_broken", broken);
+    }
     c.put("arrival", run.outputs.front_arrival_);
     // The gauges' arrival by depth (format 4): arrival, previous sample time and depth per
     // gauge, and the two flags (bit 0 history unknown, bit 1 missed).
@@ -243,6 +273,57 @@ void Checkpointer<Dim>::restore(const std::string& where, const RunParts<Dim>& r
     {
         run.scheme.bodies()[b].removed = removed[b] != 0;
         run.setup.bodies[b].removed = removed[b] != 0;
+    }
+    if (auto* world = run.scheme.rigid_world())
+    {
+        if (!c.has("free_bodies"))
+            throw InputError(path, 0, "", "the checkpoint holds no free-body state");
+        const auto state = c.get<double>("free_bodies");
+        const auto broken = c.get<std::uint8_t>("free_bodies_broken");
+        const std::size_t per_body = 13 + 4 * Dim + Dim * Dim + 9 + 2;
+        std::size_t at = 0, at_broken = 0;
+        for (auto& b : run.scheme.bodies())
+        {
+            if (b.free_index < 0)
+                continue;
+            if (state.size() < at + per_body)
+                throw InputError(path, 0, "", "the checkpoint's free-body state is malformed");
+            const double* v = state.data() + at;
+            bodies::RigidState r;
+            r.centre_of_mass = Vec<3>(v[0], v[1], v[2]);
+            r.orientation = bodies::Quaternion(v[3], v[4], v[5], v[6]);
+            r.velocity = Vec<3>(v[7], v[8], v[9]);
+            r.angular_velocity = Vec<3>(v[10], v[11], v[12]);
+            world->set_state(b.free_index, r);
+            b.rigid_state = r;
+            v += 13;
+            for (int d = 0; d < Dim; ++d, v += 4)
+            {
+                b.displacement[d] = v[0];
+                b.velocity[d] = v[1];
+                b.acceleration[d] = v[2];
+                b.lagged_guard_force[d] = v[3];
+            }
+            for (int d = 0; d < Dim * Dim; ++d)
+                b.rotation.data()[d] = *v++;
+            for (int a = 0; a < 3; ++a, v += 3)
+            {
+                b.angular_velocity[a] = v[0];
+                b.angular_acceleration[a] = v[1];
+                b.lagged_guard_moment[a] = v[2];
+            }
+            b.supports_lost_since = v[0];
+            b.left_supports_at = v[1];
+            at += per_body;
+            const std::size_t n_supports = world->supports(b.free_index).size();
+            if (broken.size() < at_broken + n_supports)
+                throw InputError(path, 0, "", "the checkpoint's free-body supports are malformed");
+            std::vector<bool> flags;
+            for (std::size_t k = 0; k < n_supports; ++k)
+                flags.push_back(broken[at_broken + k] != 0);
+            world->set_broken(b.free_index, flags);
+            at_broken += n_supports;
+        }
     }
     run.outputs.front_arrival_ = c.get<Real>("arrival");
     if (run.outputs.front_arrival_.size() != config_.gauges.size())

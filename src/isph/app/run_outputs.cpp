@@ -97,15 +97,34 @@ template <int Dim> void RunOutputs<Dim>::open_series(const std::vector<std::int6
     static const char* const axes2[] = {"x", "z"};
     static const char* const axes3[] = {"x", "y", "z"};
     std::vector<std::string> body_cols{"time_s"};
+    const std::string fu = Dim == 2 ? "N_per_m" : "N";
     for (const auto& b : scheme_.bodies())
     {
-        if (!b.motion)
+        if (!b.moves())
             continue;
         for (int d = 0; d < Dim; ++d)
             body_cols.push_back(b.name + "_" + (Dim == 2 ? axes2 : axes3)[d] + "_m");
         body_cols.push_back(b.name + "_rot_y_rad");
         for (int d = 0; d < Dim; ++d)
             body_cols.push_back(b.name + "_v" + (Dim == 2 ? axes2 : axes3)[d] + "_m_s");
+        if (b.free_index < 0)
+            continue;
+        // A free body: its orientation (3D: a quaternion), angular velocity and supports.
+        if constexpr (Dim == 3)
+            for (const char* q : {"qw", "qx", "qy", "qz"})
+                body_cols.push_back(b.name + "_" + q);
+        if constexpr (Dim == 3)
+            for (const char* a : {"x", "y", "z"})
+                body_cols.push_back(b.name + "_omega_" + a + "_rad_s");
+        else
+            body_cols.push_back(b.name + "_omega_y_rad_s");
+        for (const auto& sp : config_.walls[us(&b - scheme_.bodies().data())].supports)
+        {
+            const std::string n = b.name + "_" + sp.name + "_";
+            body_cols.push_back(n + "normal_" + fu);
+            body_cols.push_back(n + "friction_" + fu);
+            body_cols.push_back(n + "contact");
+        }
     }
     if (body_cols.size() > 1)
         bodies_ = std::make_unique<io::CsvWriter>(
@@ -113,7 +132,10 @@ template <int Dim> void RunOutputs<Dim>::open_series(const std::vector<std::int6
             std::vector<std::string>{
                 "pose and velocity of each moving wall: its reference point (moment_point, by "
                 "default the centroid of its shape) where the wall is now, its rotation about y "
-                "(prescribed walls translate only: 0) and its velocity"},
+                "(prescribed walls translate only: 0) and the velocity of that point; a free "
+                "wall's orientation quaternion (3D), angular velocity, and per support the "
+                "normal and friction force magnitudes it puts on the wall (mean over the step) "
+                "and its state (1 touching, 0 not, -1 broken)"},
             body_cols, at(3));
     if (!resume)
     {
@@ -229,15 +251,36 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
         std::vector<double> body_row{t};
         for (const auto& b : scheme_.bodies())
         {
-            if (!b.motion)
+            if (!b.moves())
                 continue;
-            const Vec<Dim> x = b.moment_point + b.displacement;
-            const Vec<Dim> v = b.motion->velocity_at(t);
+            const Vec<Dim> x = b.to_world(b.moment_point);
+            const Vec<Dim> v = b.motion ? b.motion->velocity_at(t) : b.velocity_at(x);
             for (int d = 0; d < Dim; ++d)
                 body_row.push_back(x[d]);
-            body_row.push_back(0.0);
+            // The rotation about y: the angle of the x-z block (2D: the whole rotation).
+            const Mat<Dim>& r = b.rotation;
+            body_row.push_back(std::atan2(r(0, Dim - 1), r(0, 0)));
             for (int d = 0; d < Dim; ++d)
                 body_row.push_back(v[d]);
+            if (b.free_index < 0)
+                continue;
+            const auto* world = scheme_.rigid_world();
+            const bodies::RigidState& state = b.rigid_state;
+            if constexpr (Dim == 3)
+                for (const Real q : {state.orientation.w(), state.orientation.x(),
+                                     state.orientation.y(), state.orientation.z()})
+                    body_row.push_back(q);
+            if constexpr (Dim == 3)
+                for (int a = 0; a < 3; ++a)
+                    body_row.push_back(state.angular_velocity[a]);
+            else
+                body_row.push_back(state.angular_velocity[1]);
+            for (const auto& c : world->supports(b.free_index))
+            {
+                body_row.push_back(c.normal_force.norm());
+                body_row.push_back(c.tangential_force.norm());
+                body_row.push_back(c.broken ? -1.0 : (c.touching ? 1.0 : 0.0));
+            }
         }
         bodies_->row(body_row);
     }

@@ -133,6 +133,21 @@ void write_summary(const io::CaseConfig& config, const RunParts<Dim>& run, const
         e["uplift_coefficient"] = static_cast<double>(e["fz_" + lp + "_peak_" + fu]) / (q * area_z);
     }
     j["forces"] = peaks;
+    // Free bodies: when each left its supports (null: it stays on them, or has none).
+    nlohmann::json free_bodies = nlohmann::json::object();
+    for (const auto& b : run.scheme.bodies())
+    {
+        if (b.free_index < 0)
+            continue;
+        auto& e = free_bodies[b.name];
+        if (std::isnan(b.left_supports_at))
+            e["left_supports_at_s"] = nullptr;
+        else
+            e["left_supports_at_s"] = b.left_supports_at;
+        const Vec<Dim> d = b.to_world(b.moment_point) - b.moment_point;
+        e["final_displacement_m"] = std::vector<double>(d.data(), d.data() + Dim);
+    }
+    j["bodies"] = free_bodies;
     nlohmann::json timing;
     double total = 0;
     for (std::size_t p = 0; p < scheme::phase_names.size(); ++p)

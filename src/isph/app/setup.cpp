@@ -321,6 +321,119 @@ std::pair<Vec<Dim>, Vec<Dim>> swept_range(const bodies::PrescribedMotion<Dim>& m
 
 } // namespace
 
+/// The free walls' rigid bodies (docs/bodies.md): mass, centre of mass and inertia from the
+/// shape and the density (or the mass), the shape's vertices as the contact hull, the supports
+/// and the bed (the lowest container floor) in one rigid world.
+template <int Dim> void build_free_bodies(const io::CaseConfig& config, Setup<Dim>& s)
+{
+    const auto to3 = [](const Vec<Dim>& v)
+    {
+        if constexpr (Dim == 3)
+            return v;
+        else
+            return Vec<3>(v[0], 0, v[1]);
+    };
+    std::unique_ptr<bodies::RigidWorld> world;
+    int substeps = 1;
+    for (std::size_t w = 0; w < config.walls.size(); ++w)
+    {
+        const auto& spec = config.walls[w];
+        if (spec.motion != "free")
+            continue;
+        if (!world)
+        {
+            Vec<3> g = Vec<3>::Zero();
+            for (int k = 0; k < 3; ++k)
+                g[k] = config.gravity[us(k)];
+            if constexpr (Dim == 2)
+                g = Vec<3>(config.gravity[0], 0, config.gravity[1]);
+            world = std::make_unique<bodies::RigidWorld>(Dim == 2, g);
+        }
+        substeps = std::max(substeps, static_cast<int>(spec.substeps));
+        const auto& shape = *s.wall_shapes[w];
+        const geometry::MassProperties<Dim> m = shape.mass_properties();
+        const Real mass = spec.mass ? *spec.mass : *spec.density * m.volume;
+        const Real density = mass / m.volume;
+        bodies::RigidBodySpec body;
+        body.name = spec.name;
+        body.mass = mass;
+        body.centre_of_mass = to3(m.centroid);
+        if constexpr (Dim == 3)
+            body.inertia =
+                density * (m.second_moment.trace() * Mat<3>::Identity() - m.second_moment);
+        else
+        {
+            // A slab 1 m wide: I_yy from the section; I_xx and I_zz add the width's 1/12.
+            const Real sxx = m.second_moment(0, 0), szz = m.second_moment(1, 1);
+            body.inertia = Mat<3>::Zero();
+            body.inertia(0, 0) = density * (szz + m.volume / 12);
+            body.inertia(1, 1) = density * (sxx + szz);
+            body.inertia(2, 2) = density * (sxx + m.volume / 12);
+            body.inertia(0, 2) = body.inertia(2, 0) = density * m.second_moment(0, 1);
+        }
+        for (const Vec<Dim>& p : shape.hull_points())
+        {
+            if constexpr (Dim == 3)
+                body.hull.push_back(p);
+            else
+            {
+                body.hull.emplace_back(p[0], -0.5, p[1]);
+                body.hull.emplace_back(p[0], 0.5, p[1]);
+            }
+        }
+        body.friction = spec.friction;
+        auto& wall = s.bodies[w];
+        // Added mass of the stabilisation: three times the fluid's density times the body's
+        // volume unless given (docs/theory.md, "Free bodies": once rho V left the floating box
+        // unstable); its inertia the body's scaled to that mass.
+        wall.added_mass = spec.added_mass ? *spec.added_mass : 3 * config.density * m.volume;
+        wall.added_inertia = body.inertia * (wall.added_mass / mass);
+        body.mass += wall.added_mass;
+        body.inertia += wall.added_inertia;
+        wall.free_index = world->add_body(body);
+        wall.rigid_state.centre_of_mass = body.centre_of_mass;
+        wall.rotating = true;
+        wall.rotation_centre = m.centroid;
+        for (const auto& sp : spec.supports)
+        {
+            bodies::SupportSpec support;
+            support.name = sp.name;
+            Vec<3> lo, hi;
+            for (int k = 0; k < 3; ++k)
+            {
+                lo[k] = sp.min[us(k)];
+                hi[k] = sp.max[us(k)];
+            }
+            if constexpr (Dim == 2)
+            {
+                lo = Vec<3>(sp.min[0], -0.5, sp.min[1]);
+                hi = Vec<3>(sp.max[0], 0.5, sp.max[1]);
+            }
+            support.centre = (lo + hi) / 2;
+            support.half_extent = (hi - lo) / 2;
+            support.friction = sp.friction;
+            support.capacity = sp.capacity;
+            world->add_support(wall.free_index, support);
+        }
+    }
+    if (!world)
+        return;
+    bool bed = false;
+    Real bed_z = 0;
+    for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+        if (s.wall_fluid_inside[w])
+        {
+            Vec<Dim> lo, hi;
+            s.wall_shapes[w]->bounds(lo, hi);
+            bed_z = bed ? std::min(bed_z, lo[Dim - 1]) : lo[Dim - 1];
+            bed = true;
+        }
+    if (bed)
+        world->add_bed(bed_z);
+    s.rigid_world = std::move(world);
+    s.rigid_substeps = substeps;
+}
+
 /// Does x lie on the fluid side of every wall but `own` (walls removed at t = 0 do not count;
 /// above an open-top container counts as its fluid side)? Points on a surface (within tol) do.
 template <int Dim>
@@ -358,7 +471,8 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
         bodies::WallBody<Dim> b;
         b.name = w.name;
         b.beta_slip = w.slip_ratio >= 0 ? w.slip_ratio : config.slip_ratio;
-        b.measure_force = w.measure_force;
+        // A free wall's load moves it: forces.csv reports it whatever measure_force says.
+        b.measure_force = w.measure_force || w.motion == "free";
         b.remove_at = w.remove_at;
         b.moment_point =
             w.moment_point ? vec_from<Dim>(*w.moment_point) : s.wall_shapes.back()->centroid();
@@ -369,6 +483,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     for (std::size_t w = 0; w < s.bodies.size(); ++w)
         if (!s.wall_fluid_inside[w])
             s.bodies[w].obstacle_shape = s.wall_shapes[w].get();
+    build_free_bodies(config, s);
     // Fluid: lattice points of each region, on the fluid side of every wall, with the region's
     // initial velocity.
     std::vector<Vec<Dim>> fluid, fluid_velocity;
@@ -473,7 +588,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
     // (e.g. a wall's face below the bed it stands on) meets no fluid.
     for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
     {
-        if (!config.walls[w].measure_force)
+        if (!s.bodies[w].measure_force)
             continue;
         const bool container = s.wall_fluid_inside[w];
         Vec<Dim> lo, hi;
@@ -489,7 +604,7 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                 e.normal = -e.normal;
             s.bodies[w].surface.push_back(e);
         }
-        if (s.bodies[w].motion)
+        if (s.bodies[w].moves())
             s.bodies[w].setup_surface = s.bodies[w].surface;
     }
     std::map<std::array<long, 3>, Candidate> walls;
@@ -677,9 +792,8 @@ WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
             {
                 if (bodies[w].removed)
                     continue;
-                // The shape where its body is now (set-up position + displacement).
-                const Vec<Dim> x =
-                    ps.position[static_cast<std::size_t>(i)] - bodies[w].displacement;
+                // The shape where its body is now: the set-up point of the particle.
+                const Vec<Dim> x = bodies[w].to_setup(ps.position[static_cast<std::size_t>(i)]);
                 const Real sd = setup.wall_shapes[w]->closest(x).signed_distance;
                 const Real depth = setup.wall_fluid_inside[w] ? sd : -sd;
                 if (depth > 0)

@@ -1,6 +1,7 @@
 // app: particle set-up from a case: shapes, fluid fill, wall layers, bodies and the domain.
 #pragma once
 
+#include "isph/bodies/rigid_world.hpp"
 #include "isph/bodies/wall_body.hpp"
 #include "isph/geometry/shape.hpp"
 #include "isph/io/case_config.hpp"
@@ -40,6 +41,10 @@ template <int Dim> struct Setup
     std::vector<std::optional<WallProbe<Dim>>> wall_probes;
     /// Lattice points of the fluid regions left out for lying on a wall's solid side or surface.
     long dropped_near_wall = 0;
+    /// The free walls' rigid bodies, supports and bed (null without free walls), handed to the
+    /// scheme; rigid sub-steps per fluid step.
+    std::unique_ptr<bodies::RigidWorld> rigid_world;
+    int rigid_substeps = 1;
 };
 
 /// Build the particles of a case (mass and density are set by the caller from the scheme).

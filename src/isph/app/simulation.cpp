@@ -97,6 +97,8 @@ public:
           outputs_(config_, setup_, scheme_, out_), checks_(config_, setup_),
           checkpointer_(config_, out_), progress_(config_, options.quiet)
     {
+        if (setup_.rigid_world)
+            scheme_.set_rigid_world(std::move(setup_.rigid_world), setup_.rigid_substeps);
         if (!options.skip_memory_check)
             check_memory_fits(config, estimate_from_setup<Dim>(config, setup_));
         auto& ps = setup_.ps;

@@ -159,6 +159,35 @@ public:
                   summary_.centroid[2]);
     }
 
+    MassProperties<3> mass_properties() const override
+    {
+        // Signed tetrahedra from a reference point o to each (outward) triangle: V = a.(b x c)/6
+        // and int r r^T dV = V/20 (a a^T + b b^T + c c^T + s s^T), s = a + b + c, r from o.
+        const Vec<3> o = mesh_.vertices.front();
+        Real volume = 0;
+        Vec<3> first = Vec<3>::Zero();
+        Mat<3> second = Mat<3>::Zero();
+        for (const auto& t : mesh_.triangles)
+        {
+            const Vec<3> a = mesh_.vertices[t[0]] - o, b = mesh_.vertices[t[1]] - o,
+                         c = mesh_.vertices[t[2]] - o;
+            const Real v = a.dot(b.cross(c)) / 6;
+            const Vec<3> sum = a + b + c;
+            volume += v;
+            first += v * sum / 4;
+            second +=
+                v / 20 *
+                (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+        }
+        MassProperties<3> m;
+        m.volume = volume;
+        const Vec<3> c = first / volume;
+        m.centroid = o + c;
+        m.second_moment = second - volume * c * c.transpose();
+        return m;
+    }
+    std::vector<Vec<3>> hull_points() const override { return mesh_.vertices; }
+
     std::vector<SurfaceElement<3>> surface_elements(Real spacing) const override
     {
         if (!(spacing > 0))

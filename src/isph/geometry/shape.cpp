@@ -51,6 +51,7 @@ public:
     const Vec2& lo() const { return lo_; }
     const Vec2& hi() const { return hi_; }
     const Vec2& centroid() const { return centroid_; }
+    const std::vector<Vec2>& vertices() const { return v_; }
     bool contains(const Vec2& p) const;
     /// The edges cut into pieces no longer than `spacing`, normals pointing out of the polygon.
     std::vector<SurfaceElement<2>> edge_elements(Real spacing) const;
@@ -298,6 +299,28 @@ public:
     }
 
     Vec<Dim> centroid() const override { return (lo_ + hi_) / 2; }
+    MassProperties<Dim> mass_properties() const override
+    {
+        MassProperties<Dim> m;
+        const Vec<Dim> size = hi_ - lo_;
+        m.volume = size.prod();
+        m.centroid = centroid();
+        for (int k = 0; k < Dim; ++k)
+            m.second_moment(k, k) = m.volume * size[k] * size[k] / 12;
+        return m;
+    }
+    std::vector<Vec<Dim>> hull_points() const override
+    {
+        std::vector<Vec<Dim>> out;
+        for (int corner = 0; corner < (1 << Dim); ++corner)
+        {
+            Vec<Dim> x;
+            for (int k = 0; k < Dim; ++k)
+                x[k] = ((corner >> k) & 1) ? hi_[k] : lo_[k];
+            out.push_back(x);
+        }
+        return out;
+    }
 
     std::vector<SurfaceElement<Dim>> surface_elements(Real spacing) const override
     {
@@ -347,6 +370,11 @@ public:
         hi = poly_.hi();
     }
     Vec2 centroid() const override { return poly_.centroid(); }
+    MassProperties<2> mass_properties() const override
+    {
+        return polygon_mass_properties(poly_.vertices());
+    }
+    std::vector<Vec2> hull_points() const override { return poly_.vertices(); }
     std::vector<SurfaceElement<2>> surface_elements(Real spacing) const override
     {
         return poly_.edge_elements(spacing);
@@ -415,6 +443,30 @@ public:
     {
         return Vec<3>(poly_.centroid()[0], (y_from_ + y_to_) / 2, poly_.centroid()[1]);
     }
+    MassProperties<3> mass_properties() const override
+    {
+        // The section's moments times the length; along y a uniform bar's L^2 / 12.
+        const MassProperties<2> section = polygon_mass_properties(poly_.vertices());
+        const Real length = y_to_ - y_from_;
+        MassProperties<3> m;
+        m.volume = section.volume * length;
+        m.centroid = centroid();
+        m.second_moment(0, 0) = length * section.second_moment(0, 0);
+        m.second_moment(2, 2) = length * section.second_moment(1, 1);
+        m.second_moment(0, 2) = m.second_moment(2, 0) = length * section.second_moment(0, 1);
+        m.second_moment(1, 1) = m.volume * length * length / 12;
+        return m;
+    }
+    std::vector<Vec<3>> hull_points() const override
+    {
+        std::vector<Vec<3>> out;
+        for (const Vec2& v : poly_.vertices())
+        {
+            out.emplace_back(v[0], y_from_, v[1]);
+            out.emplace_back(v[0], y_to_, v[1]);
+        }
+        return out;
+    }
 
     std::vector<SurfaceElement<3>> surface_elements(Real spacing) const override
     {
@@ -452,6 +504,42 @@ private:
 };
 
 } // namespace
+
+MassProperties<2> polygon_mass_properties(const std::vector<Vec<2>>& vertices)
+{
+    // Green's theorem over the edges, relative to vertex 0 for accuracy: with c_i the cross
+    // product of consecutive vertices, A = sum c_i / 2, int x dA = sum c_i (x_i + x_j) / 6,
+    // int x^2 dA = sum c_i (x_i^2 + x_i x_j + x_j^2) / 12 and
+    // int x z dA = sum c_i (2 x_i z_i + x_i z_j + x_j z_i + 2 x_j z_j) / 24.
+    const std::size_t n = vertices.size();
+    Real area = 0;
+    Vec2 first = Vec2::Zero();
+    Mat<2> second = Mat<2>::Zero();
+    for (std::size_t i = 0; i < n; ++i)
+    {
+        const Vec2 a = vertices[i] - vertices[0];
+        const Vec2 b = vertices[(i + 1) % n] - vertices[0];
+        const Real c = a[0] * b[1] - a[1] * b[0];
+        area += c / 2;
+        first += c * (a + b) / 6;
+        for (int k = 0; k < 2; ++k)
+            second(k, k) += c * (a[k] * a[k] + a[k] * b[k] + b[k] * b[k]) / 12;
+        second(0, 1) += c * (2 * a[0] * a[1] + a[0] * b[1] + b[0] * a[1] + 2 * b[0] * b[1]) / 24;
+    }
+    second(1, 0) = second(0, 1);
+    if (area < 0) // clockwise
+    {
+        area = -area;
+        first = -first;
+        second = -second;
+    }
+    MassProperties<2> m;
+    m.volume = area;
+    const Vec2 c = first / area;
+    m.centroid = vertices[0] + c;
+    m.second_moment = second - area * c * c.transpose();
+    return m;
+}
 
 template <int Dim> std::unique_ptr<Shape<Dim>> make_box(const Vec<Dim>& lo, const Vec<Dim>& hi)
 {

@@ -27,7 +27,17 @@ template <int Dim> struct SurfaceElement
     Real area = 0;
 };
 
-/// A closed shape. Implementations: Box, Polygon (2D), ExtrudedPolygon (3D).
+/// A solid's volume (2D: area, per metre of width), centroid and second moment of volume about
+/// the centroid, S = int (x - c)(x - c)^T dV: with a uniform density rho the inertia tensor is
+/// rho (tr(S) 1 - S) in 3D, and I_yy = rho tr(S) in 2D.
+template <int Dim> struct MassProperties
+{
+    Real volume = 0;
+    Vec<Dim> centroid = Vec<Dim>::Zero();
+    Mat<Dim> second_moment = Mat<Dim>::Zero();
+};
+
+/// A closed shape. Implementations: Box, Polygon (2D), ExtrudedPolygon (3D), Mesh (mesh_shape).
 template <int Dim> class Shape
 {
 public:
@@ -45,7 +55,15 @@ public:
     /// pieces. Prism end caps, which carry only y forces, are cut on a lattice of spacing / 2
     /// (their area is exact only up to that lattice). Throws isph::InputError if spacing <= 0.
     virtual std::vector<SurfaceElement<Dim>> surface_elements(Real spacing) const = 0;
+    /// Volume, centroid and second moment of the solid (exact for these piecewise-flat shapes).
+    virtual MassProperties<Dim> mass_properties() const = 0;
+    /// Points whose convex hull contains the shape (its vertices): a free body's contact hull.
+    virtual std::vector<Vec<Dim>> hull_points() const = 0;
 };
+
+/// The second moments of a polygon's area about its centroid, from its vertices [x, z] (either
+/// orientation): volume = area, centroid, S (Steger's polygon moment formulas).
+MassProperties<2> polygon_mass_properties(const std::vector<Vec<2>>& vertices);
 
 /// Axis-aligned box [lo, hi]. Throws isph::InputError unless lo < hi in every component.
 template <int Dim> std::unique_ptr<Shape<Dim>> make_box(const Vec<Dim>& lo, const Vec<Dim>& hi);

@@ -69,6 +69,16 @@ struct MeshSpec
     std::shared_ptr<const geometry::TriangleMesh> mesh; ///< placed and checked
 };
 
+/// One [[wall.support]]: a bearing or a stopper (shear key) of a free wall, a fixed box.
+struct SupportSpec
+{
+    std::string name;
+    std::array<Real, 3> min{0, 0, 0}, max{0, 0, 0}; ///< m, the box (2D: x, z)
+    Real friction = 0.5; ///< Coulomb coefficient between the wall and this support
+    Real capacity = 0;   ///< N (2D: N/m); > 0: the support breaks above this normal force
+    SourceRef source;
+};
+
 /// One [[wall]] table.
 struct WallSpec
 {
@@ -102,6 +112,14 @@ struct WallSpec
     Real motion_phase = 0;                               ///< rad (sinusoid)
     /// Rows of t (s) and the displacement (m, dimensions components) of the table law.
     std::vector<std::array<Real, 4>> motion_table;
+    /// A free wall's density (kg/m^3) or mass (kg; 2D: kg/m), exactly one of them.
+    std::optional<Real> density;
+    std::optional<Real> mass;
+    /// kg (2D: kg/m), a free wall's added-mass stabilisation; empty: fluid density x volume
+    std::optional<Real> added_mass;
+    Real friction = 0.5;               ///< Coulomb coefficient of a free wall against the bed
+    long long substeps = 20;           ///< rigid-body sub-steps per fluid step (free walls)
+    std::vector<SupportSpec> supports; ///< [[wall.support]] (free walls)
     SourceRef source;
 };
 

@@ -718,6 +718,8 @@ void load_mesh(const Table& t, WallSpec& w)
     spec.hash = file_hash(spec.path);
 }
 
+void read_free_body(const Table& t, WallSpec& w);
+
 /// A wall's motion keys (docs/bodies.md): each law's own keys, and none of them on a fixed wall.
 void read_motion(const Table& t, WallSpec& w)
 {
@@ -726,14 +728,25 @@ void read_motion(const Table& t, WallSpec& w)
     static const char* const law_keys[] = {"motion_law",   "motion_velocity",  "motion_start",
                                            "motion_end",   "motion_amplitude", "motion_period",
                                            "motion_phase", "motion_table"};
-    if (w.motion == "fixed")
+    static const char* const free_keys[] = {"density",  "mass",     "added_mass",
+                                            "friction", "substeps", "support"};
+    if (w.motion != "free")
+        for (const char* k : free_keys)
+            if (const toml::node* n = t.get(k))
+                r.fail(n, t.key(k),
+                       std::string("'") + k +
+                           "' is only valid with motion = \"free\" (this wall is " + w.motion +
+                           ")");
+    if (w.motion == "fixed" || w.motion == "free")
     {
         for (const char* k : law_keys)
             if (const toml::node* n = t.get(k))
                 r.fail(n, t.key(k),
                        std::string("'") + k +
-                           "' is only valid with motion = \"prescribed\" (this "
-                           "wall is fixed)");
+                           "' is only valid with motion = \"prescribed\" (this wall is " +
+                           w.motion + ")");
+        if (w.motion == "free")
+            read_free_body(t, w);
         return;
     }
     if (w.motion_law.empty())
@@ -897,6 +910,10 @@ void collect_unknown(const Reader& r, const toml::table& t, const std::string& p
                            unknown_key_message(full, k.str(), schema, node.is_table()), &node});
         else if ((k.str() == "box" || k.str() == "extrude") && node.is_table())
             collect_unknown(r, *node.as_table(), full, k.str(), out);
+        else if (k.str() == "support" && node.is_array_of_tables())
+            for (std::size_t i = 0; i < node.as_array()->size(); ++i)
+                collect_unknown(r, *node.as_array()->get(i)->as_table(),
+                                full + "[" + std::to_string(i) + "]", "support", out);
     }
 }
 
@@ -984,6 +1001,52 @@ private:
     std::string kind_;
     std::map<std::string, std::string> seen_;
 };
+
+/// A free wall's keys: an obstacle, exactly one of density and mass, its [[wall.support]]
+/// entries (docs/bodies.md).
+void read_free_body(const Table& t, WallSpec& w)
+{
+    const Reader& r = t.reader();
+    t.handled("support");
+    if (w.side != WallSpec::Side::outside)
+        r.fail(t.get("motion"), t.key("motion"),
+               "motion = \"free\" needs an obstacle (side = \"outside\"): a container cannot "
+               "move freely");
+    if (w.remove_at >= 0)
+        r.fail(t.get("remove_at"), t.key("remove_at"),
+               "remove_at does not apply to a free wall (motion = \"free\")");
+    if (w.density && w.mass)
+        r.fail(t.get("mass"), t.key("mass"),
+               "give one of 'density' and 'mass', found both (density at line " +
+                   std::to_string(r.line_of(t.get("density"))) + ")");
+    if (!w.density && !w.mass)
+        t.missing("density", "motion = \"free\" needs the wall's density (kg/m^3) or mass (kg; "
+                             "2D: kg/m)");
+    const toml::node* n = t.get("support");
+    if (n == nullptr)
+        return;
+    const auto* a = n->as_array();
+    if (a == nullptr || !a->is_array_of_tables())
+        r.fail(n, t.key("support"),
+               "wrong type: expected an array of tables [[wall.support]], found " + found(*n));
+    UniqueNames names("support");
+    for (std::size_t i = 0; i < a->size(); ++i)
+    {
+        const Table st(r, a->get(i), t.key("support") + "[" + std::to_string(i) + "]", "support");
+        SupportSpec sp;
+        read(st, sp, "name");
+        names.add(st, sp.name);
+        read_rest(st, sp);
+        for (int d = 0; d < r.dims; ++d)
+            if (!(sp.min[us(d)] < sp.max[us(d)]))
+                r.fail(st.get("max"), st.key("max"),
+                       "each component of max must exceed min's (the support's box is empty "
+                       "along axis " +
+                           std::to_string(d) + ")");
+        sp.source = source_ref(st);
+        w.supports.push_back(std::move(sp));
+    }
+}
 
 // ---------------------------------------------------------------------------------------------
 // The whole case. Every key is read through its schema entry (type, range, default); the checks
@@ -1615,9 +1678,14 @@ std::string resolved_case_toml(const CaseConfig& c)
                                        os << "# slip_ratio = " << toml_real(c.slip_ratio)
                                           << " (boundary.slip_ratio)\n";
                                }
-                               else
+                               else if (k.key != "support") // written after the wall's keys
                                    unknown(k);
                            });
+                for (const auto& sp : w.supports)
+                {
+                    os << "\n[[wall.support]]\n";
+                    write_keys("support", sp, unknown);
+                }
             }
         else if (name == "gauge")
             for (const auto& g : c.gauges)

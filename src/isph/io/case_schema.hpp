@@ -98,6 +98,7 @@ enum class Owner
     wall,
     gauge,
     probe,
+    support,
 };
 
 template <class T> constexpr Owner owner_of()
@@ -112,6 +113,8 @@ template <class T> constexpr Owner owner_of()
         return Owner::gauge;
     else if constexpr (std::is_same_v<T, ProbeSpec>)
         return Owner::probe;
+    else if constexpr (std::is_same_v<T, SupportSpec>)
+        return Owner::support;
     else
         static_assert(!sizeof(T), "not a struct of the case");
 }

@@ -41,8 +41,9 @@ template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSe
                 continue;
             const Vec<Dim> e = r_ij / std::sqrt(r2);
             const bool wall = static_cast<Index>(j) >= nf;
-            const Vec<Dim>& u_j =
-                wall ? bodies_[us(ps.wall_group[j - us(nf)])].velocity : ps.velocity[j];
+            const Vec<Dim> u_j =
+                wall ? bodies_[us(ps.wall_group[j - us(nf)])].velocity_at(ps.position[j])
+                     : ps.velocity[j];
             const Real approach = (u_i - u_j).dot(e);
             if (approach >= 0)
                 continue;
@@ -80,13 +81,12 @@ template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSe
             const auto b = us(ps.wall_group[us(j - nf)]);
             // The approach uses the velocity before this step's correction.
             const Vec<Dim> u_before = ps.velocity[us(i)] - collision_du_[us(i)];
-            const Real approach = (u_before - bodies_[b].velocity).dot(e);
+            const Real approach = (u_before - bodies_[b].velocity_at(ps.position[us(j)])).dot(e);
             if (approach >= 0)
                 return;
             const Vec<Dim> force = ps.mass[us(i)] * approach * e / dt; // = -m_i du_i / dt
             loads_[b].collision_force += force;
-            loads_[b].collision_moment_y +=
-                bodies::moment_about_y<Dim>(ps.position[us(j)] - bodies_[b].moment_point, force);
+            add_moment(b, ps.position[us(j)], force, &bodies::BodyLoad<Dim>::collision_moment_y);
         });
 }
 

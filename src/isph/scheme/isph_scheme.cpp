@@ -271,11 +271,12 @@ StepReport<Dim> IsphScheme<Dim>::step(particles::ParticleSet<Dim>& ps, Real t, R
     // Correct: u^{n+1} = u* - dt grad(p^{n+1}) / rho; the collision of close pairs (optional).
     correct_velocity(ps, dt);  // 8
     collide_particles(ps, dt); // 10
-    // Move: the prescribed bodies to t^{n+1}, then x^{n+1} = x^n + dt u^{n+1} with the wall
-    // guard against them; shifting (optional); particles that left the domain removed.
-    move_bodies(ps, t, dt);  // 9
-    move_particles(ps, dt);  // 9
-    shift_particles(ps, dt); // 10
+    // Move: the bodies to t^{n+1} (prescribed by their law, free under this step's load), then
+    // x^{n+1} = x^n + dt u^{n+1} with the wall guard against them; shifting (optional);
+    // particles that left the domain removed.
+    update_bodies(ps, t, dt); // 9
+    move_particles(ps, dt);   // 9
+    shift_particles(ps, dt);  // 10
     const Index removed = remove_escaped(ps);
     return step_report(ps, solver, removed);
 }

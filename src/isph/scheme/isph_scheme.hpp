@@ -2,6 +2,7 @@
 // virtual-marker wall of the founding paper. step() reads like the paper's algorithm.
 #pragma once
 
+#include "isph/bodies/rigid_world.hpp"
 #include "isph/bodies/wall_body.hpp"
 #include "isph/linsolve/pressure_solver.hpp"
 #include "isph/linsolve/solver.hpp"
@@ -189,10 +190,13 @@ public:
     void collide_particles(particles::ParticleSet<Dim>& ps, Real dt);
     /// Prescribed bodies (docs/bodies.md): their velocity for the step from t, and the
     /// acceleration that makes v + dt a their velocity at t + dt (the walls' Neumann condition).
+    /// Free bodies keep the velocity and acceleration of their last update.
     void set_body_kinematics(Real t, Real dt);
-    /// Prescribed bodies to their displacement at t + dt: wall particles, markers and surface
-    /// elements carried by the change, the exact shape by the displacement.
-    void move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt);
+    /// The bodies to t + dt (docs/bodies.md): prescribed ones to their law's pose; free ones by
+    /// the rigid world under gravity, contacts and this step's fluid load (pressure, viscous and
+    /// collision parts of this step, the guard part of the last). Wall particles, markers,
+    /// normals and surface elements carried by the change of pose, the exact shape by the pose.
+    void update_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt);
     /// Prescribed bodies at their displacement at t (a restart, or a start after the motion
     /// began); `carry_walls` also moves the wall particles and markers there from the set-up
     /// position (a fresh start; a checkpoint holds them where they are).
@@ -234,6 +238,15 @@ public:
     {
         pressure_solver_ = std::move(solver);
     }
+    /// The free bodies' rigid world (bodies with free_index >= 0 are its bodies) and the
+    /// rigid sub-steps per fluid step.
+    void set_rigid_world(std::unique_ptr<bodies::RigidWorld> world, int substeps)
+    {
+        rigid_world_ = std::move(world);
+        rigid_substeps_ = substeps;
+    }
+    bodies::RigidWorld* rigid_world() { return rigid_world_.get(); }
+    const bodies::RigidWorld* rigid_world() const { return rigid_world_.get(); }
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
     /// this step depends on nothing the scheme keeps between steps). Always true without AMG
     /// reuse.
@@ -332,6 +345,9 @@ private:
     void add_wall_loads(const particles::ParticleSet<Dim>& ps, std::span<const Vec<Dim>> wall_force,
                         Vec<Dim> bodies::BodyLoad<Dim>::*force,
                         Real bodies::BodyLoad<Dim>::*moment_y);
+    /// Adds r x f, r from body b's moment point to x, to its moment and its moment_y part.
+    void add_moment(std::size_t b, const Vec<Dim>& x, const Vec<Dim>& f,
+                    Real bodies::BodyLoad<Dim>::*moment_y);
     /// Viscous force on the bodies, minus the wall terms of the predictor's viscous sum, with
     /// each fluid particle's effective viscosity nu_eff.
     void add_viscous_loads(const particles::ParticleSet<Dim>& ps, std::span<const Real> nu_eff);
@@ -416,6 +432,8 @@ private:
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
     std::unique_ptr<linsolve::PressureSolver> pressure_solver_;
     std::vector<bodies::BodyLoad<Dim>> loads_;
+    std::unique_ptr<bodies::RigidWorld> rigid_world_;
+    int rigid_substeps_ = 20;
     std::array<double, phase_names.size()> seconds_{};
 };
 

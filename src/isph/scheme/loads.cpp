@@ -12,6 +12,16 @@ namespace isph::scheme
 {
 
 template <int Dim>
+void IsphScheme<Dim>::add_moment(std::size_t b, const Vec<Dim>& x, const Vec<Dim>& f,
+                                 Real bodies::BodyLoad<Dim>::*moment_y)
+{
+    // About the moment point where the body has carried it.
+    const Vec<Dim> r = x - bodies_[b].to_world(bodies_[b].moment_point);
+    loads_[b].*moment_y += bodies::moment_about_y<Dim>(r, f);
+    loads_[b].moment += bodies::moment_about<Dim>(r, f);
+}
+
+template <int Dim>
 void IsphScheme<Dim>::add_wall_loads(const particles::ParticleSet<Dim>& ps,
                                      std::span<const Vec<Dim>> wall_force,
                                      Vec<Dim> bodies::BodyLoad<Dim>::*force,
@@ -22,8 +32,7 @@ void IsphScheme<Dim>::add_wall_loads(const particles::ParticleSet<Dim>& ps,
     {
         const auto b = us(ps.wall_group[us(k)]);
         loads_[b].*force += wall_force[us(k)];
-        loads_[b].*moment_y += bodies::moment_about_y<Dim>(
-            ps.position[us(ps.n_fluid + k)] - bodies_[b].moment_point, wall_force[us(k)]);
+        add_moment(b, ps.position[us(ps.n_fluid + k)], wall_force[us(k)], moment_y);
     }
 }
 
@@ -173,12 +182,13 @@ void IsphScheme<Dim>::add_surface_pressure_loads(const particles::ParticleSet<Di
         {
             const Vec<Dim> f = -element_pressure[e] * elements[e].area * elements[e].normal;
             loads_[b].pressure_force += f;
-            loads_[b].pressure_moment_y +=
-                bodies::moment_about_y<Dim>(elements[e].point - body.moment_point, f);
+            add_moment(b, elements[e].point, f, &bodies::BodyLoad<Dim>::pressure_moment_y);
         }
     }
 }
 
+template void IsphScheme<2>::add_moment(std::size_t, const Vec<2>&, const Vec<2>&,
+                                        Real bodies::BodyLoad<2>::*);
 template void IsphScheme<2>::add_wall_loads(const particles::ParticleSet<2>&,
                                             std::span<const Vec<2>>, Vec<2> bodies::BodyLoad<2>::*,
                                             Real bodies::BodyLoad<2>::*);
@@ -191,6 +201,8 @@ template std::optional<Real> IsphScheme<2>::surface_pressure(const particles::Pa
                                                              const bodies::WallBody<2>&, Real,
                                                              SurfaceScratch&) const;
 template void IsphScheme<2>::add_surface_pressure_loads(const particles::ParticleSet<2>&, Real);
+template void IsphScheme<3>::add_moment(std::size_t, const Vec<3>&, const Vec<3>&,
+                                        Real bodies::BodyLoad<3>::*);
 template void IsphScheme<3>::add_wall_loads(const particles::ParticleSet<3>&,
                                             std::span<const Vec<3>>, Vec<3> bodies::BodyLoad<3>::*,
                                             Real bodies::BodyLoad<3>::*);

@@ -69,9 +69,9 @@ Real IsphScheme<Dim>::wall_pressure_change(const Vec<Dim>& u_star_v,
 {
     if (parameters_.wall_flux_neumann)
         return parameters_.rho_0 / dt *
-               (u_star_v - body.velocity - dt * body.acceleration).dot(x - x_v);
+               (u_star_v - body.velocity_at(x) - dt * body.acceleration_at(x)).dot(x - x_v);
     return boundary::wall_pressure_offset<Dim>(x, x_v, parameters_.rho_0, parameters_.gravity,
-                                               body.acceleration);
+                                               body.acceleration_at(x));
 }
 
 template <int Dim>
@@ -131,7 +131,7 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
             if (sum_w < parameters_.marker_min_support)
             {
                 // Dry marker: the wall particle moves with its wall and carries no pressure.
-                ps.marker_velocity[us(k)] = body.velocity;
+                ps.marker_velocity[us(k)] = body.velocity_at(ps.position[us(i)]);
                 ps.marker_pressure[us(k)] = 0;
                 wall_known_[us(k)] = 1;
             }
@@ -164,8 +164,9 @@ void IsphScheme<Dim>::interpolate_markers(particles::ParticleSet<Dim>& ps, bool 
                 }
             }
             // Founding paper eq. 3: v_w = beta M v_v + (1 - beta) R v_v (relative to the wall).
-            const Vec<Dim> v_w = boundary::wall_velocity<Dim>(
-                ps.marker_velocity[us(k)], ps.wall_normal[us(k)], body.beta_slip, body.velocity);
+            const Vec<Dim> v_w =
+                boundary::wall_velocity<Dim>(ps.marker_velocity[us(k)], ps.wall_normal[us(k)],
+                                             body.beta_slip, body.velocity_at(ps.position[us(i)]));
             if (use_predicted)
                 ps.velocity_star[us(i)] = v_w;
             else

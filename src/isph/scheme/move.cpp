@@ -1,11 +1,12 @@
-// scheme: the move, x^{n+1} = x^n + dt u^{n+1}, with the wall guard; the prescribed bodies'
-// kinematics and the walls carried with them (docs/bodies.md); the particles that left the
-// domain.
+// scheme: the move, x^{n+1} = x^n + dt u^{n+1}, with the wall guard; the bodies' update
+// (prescribed and free) and the walls carried with them (docs/bodies.md); the particles that
+// left the domain.
 #include "isph/scheme/isph_scheme.hpp"
 
 #include "isph/scheme/scheme_detail.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace isph::scheme
 {
@@ -57,73 +58,174 @@ template <int Dim> void IsphScheme<Dim>::set_body_kinematics(Real t, Real dt)
 namespace
 {
 
-/// A body to displacement d: its surface elements follow (moving bodies keep their set-up
+/// A body to its pose now: its surface elements follow (moving bodies keep their set-up
 /// elements in setup_surface).
-template <int Dim> void displace_body(bodies::WallBody<Dim>& body, const Vec<Dim>& d)
+template <int Dim> void pose_surface(bodies::WallBody<Dim>& body)
 {
-    body.displacement = d;
     for (std::size_t e = 0; e < body.surface.size(); ++e)
-        body.surface[e].point = body.setup_surface[e].point + d;
+    {
+        body.surface[e].point = body.to_world(body.setup_surface[e].point);
+        body.surface[e].normal = body.rotate(body.setup_surface[e].normal);
+    }
 }
 
-/// Each wall particle and its marker moved by its body's change of position.
+/// Each wall particle, its marker and its normal carried from its body's previous pose to the
+/// present one (translation only: moved by the change of displacement, to the bit).
 template <int Dim>
-void carry_walls(particles::ParticleSet<Dim>& ps, const std::vector<Vec<Dim>>& change)
+void carry_walls(particles::ParticleSet<Dim>& ps, const std::vector<bodies::WallBody<Dim>>& bodies)
 {
+    std::vector<Vec<Dim>> change(bodies.size());
+    std::vector<Mat<Dim>> turn(bodies.size());
+    for (std::size_t b = 0; b < bodies.size(); ++b)
+    {
+        change[b] = bodies[b].displacement - bodies[b].previous_displacement;
+        turn[b] = bodies[b].rotation * bodies[b].previous_rotation.transpose();
+    }
     for (Index k = 0; k < ps.n_wall; ++k)
     {
-        const Vec<Dim>& c = change[us(ps.wall_group[us(k)])];
-        if (c.squaredNorm() > 0)
+        const auto b = us(ps.wall_group[us(k)]);
+        const auto& body = bodies[b];
+        Vec<Dim>& x = ps.position[us(ps.n_fluid + k)];
+        if (body.rotating)
         {
-            ps.position[us(ps.n_fluid + k)] += c;
-            ps.marker[us(k)] += c;
+            x = body.to_world(body.to_setup_previous(x));
+            ps.marker[us(k)] = body.to_world(body.to_setup_previous(ps.marker[us(k)]));
+            ps.wall_normal[us(k)] = turn[b] * ps.wall_normal[us(k)];
         }
+        else if (change[b].squaredNorm() > 0)
+        {
+            x += change[b];
+            ps.marker[us(k)] += change[b];
+        }
+    }
+}
+
+/// A 2D or 3D vector as a 3D one (2D [x, z] -> (x, 0, z)) and back.
+template <int Dim> Vec<3> to3(const Vec<Dim>& v)
+{
+    if constexpr (Dim == 3)
+        return v;
+    else
+        return Vec<3>(v[0], 0, v[1]);
+}
+template <int Dim> Vec<Dim> from3(const Vec<3>& v)
+{
+    if constexpr (Dim == 3)
+        return v;
+    else
+        return Vec<2>(v[0], v[2]);
+}
+/// The rotation of a body in the solver's coordinates (2D: the x-z block of a rotation about y).
+template <int Dim> Mat<Dim> rotation_of(const bodies::Quaternion& q)
+{
+    const Mat<3> r = q.normalized().toRotationMatrix();
+    if constexpr (Dim == 3)
+        return r;
+    else
+    {
+        Mat<2> r2;
+        r2 << r(0, 0), r(0, 2), r(2, 0), r(2, 2);
+        return r2;
     }
 }
 
 } // namespace
 
 template <int Dim>
-void IsphScheme<Dim>::move_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt)
+void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt)
 {
-    // The change of each body's position over the step: a prescribed body's d(t + dt) - d(t)
-    // (exact positions at every step); a body given only a velocity moves by dt v.
-    std::vector<Vec<Dim>> change(bodies_.size(), Vec<Dim>::Zero());
     bool any = false;
-    for (std::size_t b = 0; b < bodies_.size(); ++b)
+    for (auto& body : bodies_)
     {
-        auto& body = bodies_[b];
         body.previous_displacement = body.displacement;
+        body.previous_rotation = body.rotation;
         if (body.motion)
         {
-            const Vec<Dim> d = body.motion->displacement(t + dt);
-            change[b] = d - body.displacement;
-            displace_body(body, d);
+            // Exact positions at every step: the law's d(t + dt).
+            body.displacement = body.motion->displacement(t + dt);
+            pose_surface(body);
         }
-        else
-            change[b] = dt * body.velocity;
-        any = any || change[b].squaredNorm() > 0;
+        else if (body.free_index < 0)
+            body.displacement += dt * body.velocity; // a body given only a velocity
+        any = any || body.displacement != body.previous_displacement;
+    }
+    if (rigid_world_ != nullptr)
+    {
+        // The fluid's load about each free body's centre of mass (loads_ holds this step's
+        // pressure, viscous and collision parts, about the moment point).
+        for (std::size_t b = 0; b < bodies_.size(); ++b)
+        {
+            const auto& body = bodies_[b];
+            if (body.free_index < 0)
+                continue;
+            const auto& load = loads_[b];
+            const Vec<Dim> com = body.rotation_centre + body.displacement;
+            const Vec<Dim> force = load.force() + body.lagged_guard_force;
+            const Vec<3> moment =
+                load.moment +
+                bodies::moment_about<Dim>(body.to_world(body.moment_point) - com, load.force()) +
+                body.lagged_guard_moment;
+            // Added-mass stabilisation: the world carries m + m_A (gravity included), so the
+            // load gains m_A (a^n - g) and I_A alpha^n; exact once the motion is steady.
+            const Vec<Dim> stabilise = body.added_mass * (body.acceleration - parameters_.gravity);
+            rigid_world_->set_load(body.free_index, to3<Dim>(Vec<Dim>(force + stabilise)),
+                                   moment + body.added_inertia * body.angular_acceleration);
+        }
+        rigid_world_->advance(dt, rigid_substeps_);
+        for (auto& body : bodies_)
+        {
+            if (body.free_index < 0)
+                continue;
+            const bodies::RigidState state = rigid_world_->state(body.free_index);
+            body.rigid_state = state;
+            const Vec<Dim> v = from3<Dim>(state.velocity);
+            body.acceleration = (v - body.velocity) / dt;
+            body.velocity = v;
+            body.angular_acceleration = (state.angular_velocity - body.angular_velocity) / dt;
+            body.angular_velocity = state.angular_velocity;
+            body.displacement = from3<Dim>(state.centre_of_mass) - body.rotation_centre;
+            body.rotation = rotation_of<Dim>(state.orientation);
+            pose_surface(body);
+            any = true;
+            // Has it left its supports (touched none of them for left_supports_duration)?
+            const auto& supports = rigid_world_->supports(body.free_index);
+            const bool touching = std::any_of(supports.begin(), supports.end(),
+                                              [](const auto& c) { return c.touching; });
+            if (supports.empty() || touching)
+                body.supports_lost_since = -1;
+            else
+            {
+                if (body.supports_lost_since < 0)
+                    body.supports_lost_since = t + dt;
+                if (std::isnan(body.left_supports_at) &&
+                    t + dt - body.supports_lost_since >= bodies::left_supports_duration)
+                    body.left_supports_at = body.supports_lost_since;
+            }
+        }
     }
     if (any)
-        carry_walls(ps, change);
+        carry_walls(ps, bodies_);
 }
 
 template <int Dim>
 void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool carry)
 {
-    std::vector<Vec<Dim>> change(bodies_.size(), Vec<Dim>::Zero());
-    for (std::size_t b = 0; b < bodies_.size(); ++b)
+    for (auto& body : bodies_)
     {
-        auto& body = bodies_[b];
-        if (!body.motion)
-            continue;
-        const Vec<Dim> d = body.motion->displacement(t);
-        change[b] = d - body.displacement;
-        displace_body(body, d);
-        body.previous_displacement = d;
+        body.previous_displacement = body.displacement;
+        body.previous_rotation = body.rotation;
+        if (body.motion)
+            body.displacement = body.motion->displacement(t);
+        if (body.moves())
+            pose_surface(body);
     }
     if (carry)
-        carry_walls(ps, change);
+        carry_walls(ps, bodies_);
+    for (auto& body : bodies_)
+    {
+        body.previous_displacement = body.displacement;
+        body.previous_rotation = body.rotation;
+    }
 }
 
 template <int Dim> Index IsphScheme<Dim>::remove_escaped(particles::ParticleSet<Dim>& ps)
@@ -143,12 +245,12 @@ template <int Dim> Index IsphScheme<Dim>::remove_escaped(particles::ParticleSet<
 
 template void IsphScheme<2>::move_particles(particles::ParticleSet<2>&, Real);
 template void IsphScheme<2>::set_body_kinematics(Real, Real);
-template void IsphScheme<2>::move_bodies(particles::ParticleSet<2>&, Real, Real);
+template void IsphScheme<2>::update_bodies(particles::ParticleSet<2>&, Real, Real);
 template void IsphScheme<2>::place_bodies(particles::ParticleSet<2>&, Real, bool);
 template Index IsphScheme<2>::remove_escaped(particles::ParticleSet<2>&);
 template void IsphScheme<3>::move_particles(particles::ParticleSet<3>&, Real);
 template void IsphScheme<3>::set_body_kinematics(Real, Real);
-template void IsphScheme<3>::move_bodies(particles::ParticleSet<3>&, Real, Real);
+template void IsphScheme<3>::update_bodies(particles::ParticleSet<3>&, Real, Real);
 template void IsphScheme<3>::place_bodies(particles::ParticleSet<3>&, Real, bool);
 template Index IsphScheme<3>::remove_escaped(particles::ParticleSet<3>&);
 

@@ -40,15 +40,17 @@ void IsphScheme<Dim>::hold_off_walls(particles::ParticleSet<Dim>& ps, Index i,
         const auto& body = bodies_[us(ps.wall_group[k])];
         if (const auto* shape = body.obstacle_shape)
         {
-            // The shape at its set-up position; a moving body's is displaced.
-            const auto s = shape->closest(x - body.displacement);
-            const Vec<Dim> away = x - body.displacement - s.point;
+            // The shape at its set-up position, queried at the set-up point of x (a moving
+            // body's pose maps it back; the normal is carried forward).
+            const Vec<Dim> x_setup = body.to_setup(x);
+            const auto s = shape->closest(x_setup);
+            const Vec<Dim> away = x_setup - s.point;
             const Real len = away.norm();
             if (len > 1e-9 * parameters_.dp)
             {
                 gap = s.signed_distance;
-                n = (s.signed_distance >= 0 ? 1.0 : -1.0) * away / len;
-                gap_before = shape->closest(x_before - body.previous_displacement).signed_distance;
+                n = body.rotate((s.signed_distance >= 0 ? 1.0 : -1.0) * away / len);
+                gap_before = shape->closest(body.to_setup_previous(x_before)).signed_distance;
             }
         }
         const Real floor = gap_before < 0 ? min_gap : std::min(min_gap, gap_before);
@@ -56,7 +58,7 @@ void IsphScheme<Dim>::hold_off_walls(particles::ParticleSet<Dim>& ps, Index i,
         {
             const Vec<Dim> u_before = ps.velocity[us(i)];
             x += (floor - gap) * n;
-            const Vec<Dim>& u_wall = bodies_[us(ps.wall_group[k])].velocity;
+            const Vec<Dim> u_wall = body.velocity_at(x);
             const Real un = (ps.velocity[us(i)] - u_wall).dot(n);
             if (un < 0)
             {
@@ -78,14 +80,27 @@ void IsphScheme<Dim>::add_guard_loads(const particles::ParticleSet<Dim>& ps, Rea
     // The guard's momentum exchange with the wall: -m_i du_i / dt on the body of the wall the
     // particle was held off (only the velocity change; moving the particle exchanges no
     // momentum). Moments about the wall particle's position, as for the collision part.
+    for (auto& body : bodies_)
+    {
+        body.lagged_guard_force.setZero();
+        body.lagged_guard_moment.setZero();
+    }
     for (const auto& exchanges : guard_exchanges_)
         for (const auto& e : exchanges)
         {
             const auto b = us(ps.wall_group[us(e.wall)]);
             const Vec<Dim> force = -ps.mass[us(e.fluid)] * e.du / dt;
+            const Vec<Dim>& x_wall = ps.position[us(ps.n_fluid + e.wall)];
             loads_[b].guard_force += force;
-            loads_[b].guard_moment_y += bodies::moment_about_y<Dim>(
-                ps.position[us(ps.n_fluid + e.wall)] - bodies_[b].moment_point, force);
+            add_moment(b, x_wall, force, &bodies::BodyLoad<Dim>::guard_moment_y);
+            // A free body takes it in its next update, about its centre of mass.
+            auto& body = bodies_[b];
+            if (body.free_index >= 0)
+            {
+                body.lagged_guard_force += force;
+                body.lagged_guard_moment += bodies::moment_about<Dim>(
+                    x_wall - body.rotation_centre - body.displacement, force);
+            }
         }
 }
 

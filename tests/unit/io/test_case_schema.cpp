@@ -82,6 +82,9 @@ schema::Value value_in(const schema::Key& k, const CaseConfig& c)
         return k.bind.get(&c.gauges.at(0));
     case schema::Owner::probe:
         return k.bind.get(&c.probes.at(0));
+    case schema::Owner::support:
+        return c.walls.at(0).supports.empty() ? schema::Value{}
+                                              : k.bind.get(&c.walls.at(0).supports.at(0));
     case schema::Owner::none:
         break;
     }
@@ -101,6 +104,7 @@ TEST(CaseSchema, MemberInitialisersAreTheSchemaDefaults)
     const isph::io::WallSpec wall;
     const isph::io::GaugeSpec gauge;
     const isph::io::ProbeSpec probe;
+    const isph::io::SupportSpec support;
     int checked = 0;
     for (const auto& k : schema::keys())
     {
@@ -123,6 +127,9 @@ TEST(CaseSchema, MemberInitialisersAreTheSchemaDefaults)
             break;
         case schema::Owner::probe:
             object = &probe;
+            break;
+        case schema::Owner::support:
+            object = &support;
             break;
         case schema::Owner::none:
             break;
@@ -182,7 +189,8 @@ TEST(CaseSchema, ACaseWithoutTheKeysGetsTheSchemaDefaults)
     {
         const CaseConfig c = isph::io::parse_case_string(text, "min.toml");
         for (const auto& k : schema::keys())
-            if (k.def.kind == schema::Default::Kind::value && k.bind.owner != schema::Owner::none)
+            if (k.def.kind == schema::Default::Kind::value && k.bind.owner != schema::Owner::none &&
+                k.bind.owner != schema::Owner::support) // a minimal case has no supports
             {
                 EXPECT_EQ(value_in(k, c), k.def.in(d)) << name_of(k) << " in " << d << "D";
             }
@@ -292,9 +300,13 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
     {
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
             k.key.starts_with("mesh") || k.key == "dt" || k.key == "motion_velocity" ||
-            k.key == "motion_table")
+            k.key == "motion_table" || k.table == "support" ||
+            (k.table == "wall" && (k.key == "density" || k.key == "mass" ||
+                                   k.key == "added_mass" || k.key == "friction" ||
+                                   k.key == "substeps" || k.key == "support")))
             continue; // the minimal case has boxes (no mesh), an adaptive step and a sinusoidal
-                      // wall (the other laws' keys: PrescribedMotionKeysReadBack)
+                      // wall (the other laws' keys: PrescribedMotionKeysReadBack; a free wall's:
+                      // FreeBodyKeysReadBack)
         EXPECT_NE(resolved.find("\n" + std::string(k.key) + " = "), std::string::npos)
             << name_of(k) << " missing in\n"
             << resolved;
@@ -416,6 +428,105 @@ TEST(CaseSchema, PrescribedMotionKeysAreChecked)
                         "wall[0].motion_end=0.2"})
                   .find("must be > motion_start"),
               std::string::npos);
-    EXPECT_NE(error_of({"wall[0].motion=free"}).find("must be one of \"fixed\" | \"prescribed\""),
+    EXPECT_NE(error_of({"wall[0].motion=flying"})
+                  .find("must be one of \"fixed\" | \"prescribed\" | \"free\""),
               std::string::npos);
+}
+
+namespace
+{
+// A 2D tank with a free box on two supports (issue 25's keys).
+const std::string free_box_2d = R"(
+[case]
+name = "free"
+dimensions = 2
+end_time = 0.1
+[particles]
+spacing = 0.01
+[time]
+cfl = 0.2
+[[fluid_region]]
+box = { min = [0.0, 0.0], max = [0.2, 0.1] }
+[[wall]]
+name = "tank"
+box = { min = [0.0, 0.0], max = [1.0, 0.5] }
+side = "inside"
+[[wall]]
+name = "girder"
+box = { min = [0.5, 0.1], max = [0.7, 0.16] }
+side = "outside"
+motion = "free"
+density = 1200.0
+friction = 0.4
+[[wall.support]]
+name = "left"
+min = [0.5, 0.09]
+max = [0.52, 0.1]
+friction = 0.6
+[[wall.support]]
+name = "right"
+min = [0.68, 0.09]
+max = [0.7, 0.1]
+capacity = 150.0
+)";
+
+std::string free_error_of(const std::string& text, const std::vector<std::string>& overrides)
+{
+    try
+    {
+        (void)isph::io::parse_case_string(text, "free.toml", overrides);
+    }
+    catch (const isph::InputError& e)
+    {
+        return e.what();
+    }
+    return "no error";
+}
+} // namespace
+
+TEST(CaseSchema, FreeBodyKeysReadBack)
+{
+    const CaseConfig c = isph::io::parse_case_string(free_box_2d, "free.toml");
+    const auto& w = c.walls.at(1);
+    EXPECT_EQ(w.motion, "free");
+    ASSERT_TRUE(w.density);
+    EXPECT_EQ(*w.density, 1200.0);
+    EXPECT_EQ(w.friction, 0.4);
+    ASSERT_EQ(w.supports.size(), 2u);
+    EXPECT_EQ(w.supports[0].name, "left");
+    EXPECT_EQ(w.supports[0].friction, 0.6);
+    EXPECT_EQ(w.supports[1].friction, 0.5); // the schema's default
+    EXPECT_EQ(w.supports[1].capacity, 150.0);
+    EXPECT_EQ(w.supports[1].max[0], 0.7);
+    // The resolved case reads back to the same supports.
+    const std::string resolved = isph::io::resolved_case_toml(c);
+    const CaseConfig again = isph::io::parse_case_string(resolved, "resolved.toml");
+    ASSERT_EQ(again.walls.at(1).supports.size(), 2u) << resolved;
+    EXPECT_EQ(again.walls.at(1).supports[1].capacity, 150.0);
+    EXPECT_EQ(again.walls.at(1).supports[0].min[1], 0.09);
+}
+
+TEST(CaseSchema, FreeBodyKeysAreChecked)
+{
+    // Each refusal names the key and what is valid.
+    EXPECT_NE(free_error_of(free_box_2d, {"wall[1].mass=3"}).find("one of 'density' and 'mass'"),
+              std::string::npos);
+    EXPECT_NE(free_error_of(free_box_2d, {"wall[0].motion=free"}).find("needs an obstacle"),
+              std::string::npos);
+    EXPECT_NE(free_error_of(free_box_2d, {"wall[0].friction=0.3"})
+                  .find("only valid with motion = \"free\""),
+              std::string::npos);
+    std::string no_density = free_box_2d;
+    no_density.replace(no_density.find("density = 1200.0"), 16, "");
+    EXPECT_NE(free_error_of(no_density, {}).find("needs the wall's density"), std::string::npos);
+    std::string bad_box = free_box_2d;
+    bad_box.replace(bad_box.find("max = [0.52, 0.1]"), 17, "max = [0.49, 0.1]");
+    const std::string e = free_error_of(bad_box, {});
+    EXPECT_NE(e.find("wall[1].support[0].max"), std::string::npos) << e;
+    std::string unknown = free_box_2d;
+    unknown.replace(unknown.find("capacity = 150.0"), 16, "capacty = 150.0");
+    EXPECT_NE(free_error_of(unknown, {}).find("capacty"), std::string::npos);
+    std::string dup = free_box_2d;
+    dup.replace(dup.find("name = \"right\""), 14, "name = \"left\"");
+    EXPECT_NE(free_error_of(dup, {}).find("duplicate support name"), std::string::npos);
 }
