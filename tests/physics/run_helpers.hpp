@@ -5,6 +5,8 @@
 #include "isph/app/simulation.hpp"
 #include "isph/io/case_file.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +16,13 @@
 
 namespace isph::physics_test
 {
+
+/// summary.json of a run folder.
+inline nlohmann::json summary_of(const std::string& out)
+{
+    std::ifstream in(out + "/summary.json");
+    return nlohmann::json::parse(in);
+}
 
 /// Columns of a CSV written by isph ('#' comments skipped; header row names the columns).
 inline std::map<std::string, std::vector<double>> read_csv(const std::string& path)

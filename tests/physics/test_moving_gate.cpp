@@ -50,12 +50,6 @@ vtk_interval = 0
 series_interval = 0.001
 )";
 
-nlohmann::json summary_of(const std::string& out)
-{
-    std::ifstream in(out + "/summary.json");
-    return nlohmann::json::parse(in);
-}
-
 } // namespace
 
 TEST(MovingGate, HeldShutTheWaterStaysBehindIt)
@@ -73,7 +67,7 @@ TEST(MovingGate, HeldShutTheWaterStaysBehindIt)
     ASSERT_FALSE(front.empty());
     const double worst = *std::max_element(front.begin(), front.end());
     EXPECT_LE(worst, 0.40 + 1e-9) << "water passed the gate held shut";
-    const auto s = summary_of(out);
+    const auto s = physics_test::summary_of(out);
     EXPECT_EQ(s["walls"]["max_fluid_particles_leaked"], 0);
     EXPECT_TRUE(s["gauges"]["G1"]["arrival_time_s"].is_null()) << "water reached G1";
 }
@@ -89,8 +83,8 @@ TEST(MovingGate, LiftedAtOneMetrePerSecondTheBoreArrivesLater)
         gate_case, "gate_lifted",
         {"wall.gate.motion=prescribed", "wall.gate.motion_law=constant_velocity",
          "wall.gate.motion_velocity=[0, 1]", "wall.gate.motion_end=0.5"});
-    const auto a_removed = summary_of(removed)["gauges"]["G1"]["arrival_time_s"];
-    const auto a_lifted = summary_of(lifted)["gauges"]["G1"]["arrival_time_s"];
+    const auto a_removed = physics_test::summary_of(removed)["gauges"]["G1"]["arrival_time_s"];
+    const auto a_lifted = physics_test::summary_of(lifted)["gauges"]["G1"]["arrival_time_s"];
     ASSERT_FALSE(a_removed.is_null()) << "the bore never reached G1 with the gate removed";
     ASSERT_FALSE(a_lifted.is_null()) << "the bore never reached G1 with the gate lifted";
     RecordProperty("arrival_removed_s", std::to_string(a_removed.get<double>()));
@@ -98,7 +92,7 @@ TEST(MovingGate, LiftedAtOneMetrePerSecondTheBoreArrivesLater)
     std::printf("moving gate: G1 arrival %.4f s removed at once, %.4f s lifted at 1 m/s\n",
                 a_removed.get<double>(), a_lifted.get<double>());
     EXPECT_GT(a_lifted.get<double>(), a_removed.get<double>() + 0.01);
-    EXPECT_EQ(summary_of(lifted)["walls"]["max_fluid_particles_leaked"], 0);
+    EXPECT_EQ(physics_test::summary_of(lifted)["walls"]["max_fluid_particles_leaked"], 0);
     // bodies.csv: the gate's reference point (its centroid, z = 0.225 m at rest) rises at 1 m/s
     // until 0.5 s, then rests; printed with 9 significant digits.
     const auto bodies = physics_test::read_csv(lifted + "/bodies.csv");

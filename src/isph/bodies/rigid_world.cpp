@@ -458,12 +458,20 @@ void RigidWorld::advance(Real dt, int substeps)
 
     for (int step = 0; step < substeps; ++step)
     {
-        // Bullet clears the forces after every stepSimulation: the load is applied anew each
-        // sub-step (the linear and angular factors drop its out-of-plane parts in 2D).
+        // The load as a velocity kick at the start of each sub-step, h F / m and h I^-1 M (the
+        // linear and angular factors drop its out-of-plane parts in 2D), as Bullet's own
+        // integration of an applied force would give it. Not applyTorque: Bullet keeps an
+        // applied torque's velocity out of the friction rows' relative velocity
+        // (setupFrictionConstraint), so a body resting under a moment would slide at
+        // h M r / I however large the friction.
         for (auto& b : im.bodies)
         {
-            b->rb->applyCentralForce(bt(b->force));
-            b->rb->applyTorque(bt(b->moment));
+            btRigidBody& rb = *b->rb;
+            rb.setLinearVelocity(rb.getLinearVelocity() +
+                                 bt(b->force) * rb.getLinearFactor() * (rb.getInvMass() * h));
+            rb.setAngularVelocity(rb.getAngularVelocity() +
+                                  rb.getInvInertiaTensorWorld() *
+                                      (bt(b->moment) * rb.getAngularFactor()) * h);
         }
         // One fixed step of h: no internal sub-stepping, no interpolation.
         world.stepSimulation(h, 0, h);

@@ -1443,6 +1443,42 @@ void apply_override(toml::table& root, const std::string& spec)
         const std::string full = shown + "." + s.name;
         if (!contains(schema_keys(schema), s.name))
             set_fail(spec, key, unknown_key_message(full, s.name, schema, false));
+        // A free wall's [[wall.support]] entry: support[N].key or support.<name>.key.
+        if (schema == "wall" && s.name == "support" && next + 1 < segs.size())
+        {
+            toml::node* node = tbl->get("support");
+            toml::array* arr = node != nullptr ? node->as_array() : nullptr;
+            if (arr == nullptr || !arr->is_array_of_tables())
+                set_fail(spec, key, "'" + full + "': the wall has no [[wall.support]] entries");
+            toml::table* entry = nullptr;
+            if (s.index)
+            {
+                if (*s.index >= arr->size())
+                    set_fail(spec, key,
+                             "there is no " + full + "[" + std::to_string(*s.index) +
+                                 "]: the wall has " + std::to_string(arr->size()) +
+                                 " (indices from 0)");
+                entry = arr->get(*s.index)->as_table();
+                shown = full + "[" + std::to_string(*s.index) + "]";
+            }
+            else
+            {
+                const std::string& wanted = segs[next + 1].name;
+                for (std::size_t i = 0; i < arr->size() && entry == nullptr; ++i)
+                    if (auto* e = arr->get(i)->as_table();
+                        e != nullptr && (*e)["name"].value<std::string>() == wanted)
+                        entry = e;
+                if (entry == nullptr)
+                    set_fail(spec, key, "there is no support named '" + wanted + "' in " + shown);
+                shown = full + "." + wanted;
+                ++next;
+            }
+            if (next + 1 >= segs.size())
+                set_fail(spec, key, "name a key of the support, e.g. " + shown + ".friction=...");
+            tbl = entry;
+            schema = "support";
+            continue;
+        }
         if (s.index)
             set_fail(spec, key,
                      "cannot index into '" + full + "': set the whole value, e.g. " + full +

@@ -294,6 +294,31 @@ TEST(RigidWorld, RestingReactionIsTheWeight)
     }
 }
 
+// A block resting on a support under a horizontal load below mu W and a moment below the
+// tipping moment W b / 2 stays put, 2D and 3D: the moment must not make it creep (an applied
+// torque Bullet's friction rows do not see would slide it at h M r / I).
+TEST(RigidWorld, RestingUnderAMomentDoesNotCreep)
+{
+    for (bool planar : {true, false})
+    {
+        RigidWorld w(planar, Vec3(0, 0, -g));
+        const Real m = 2.5, mu = 0.4;
+        w.add_body(box(planar, Vec3(0.4, 0, 0.025), Vec3(0.1, 0.1, 0.05), m, mu));
+        w.add_support(0, support(Vec3(0.4, 0, -0.05), Vec3(0.2, 0.2, 0.05), mu));
+        // 0.9 mu W horizontally and a quarter of the tipping moment m g 0.05, for 1 s.
+        for (int i = 0; i < 500; ++i)
+        {
+            w.set_load(0, Vec3(0.9 * mu * m * g, 0, 0), Vec3(0, -0.25 * m * g * 0.05, 0));
+            w.advance(2e-3, 20);
+        }
+        const RigidState s = w.state(0);
+        // The contact solver's creep while stuck is 1e-12 m/s (its regularisation).
+        EXPECT_LT(std::abs(s.centre_of_mass.x() - 0.4), 1e-9) << planar;
+        EXPECT_LT(std::abs(s.centre_of_mass.z() - 0.025), 1e-9) << planar;
+        EXPECT_EQ(w.solver_fallbacks(), 0);
+    }
+}
+
 // Restart: world B, built from the same specs and given A's state and broken flags after N/2
 // advances, reproduces A's remaining advances bit for bit (a fresh Bullet world per advance:
 // nothing else carries over). The block is rotated (its inertia is not diagonal), slides under a

@@ -301,9 +301,9 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
             k.key.starts_with("mesh") || k.key == "dt" || k.key == "motion_velocity" ||
             k.key == "motion_table" || k.table == "support" ||
-            (k.table == "wall" && (k.key == "density" || k.key == "mass" ||
-                                   k.key == "added_mass" || k.key == "friction" ||
-                                   k.key == "substeps" || k.key == "support")))
+            (k.table == "wall" &&
+             (k.key == "density" || k.key == "mass" || k.key == "added_mass" ||
+              k.key == "friction" || k.key == "substeps" || k.key == "support")))
             continue; // the minimal case has boxes (no mesh), an adaptive step and a sinusoidal
                       // wall (the other laws' keys: PrescribedMotionKeysReadBack; a free wall's:
                       // FreeBodyKeysReadBack)
@@ -504,6 +504,15 @@ TEST(CaseSchema, FreeBodyKeysReadBack)
     ASSERT_EQ(again.walls.at(1).supports.size(), 2u) << resolved;
     EXPECT_EQ(again.walls.at(1).supports[1].capacity, 150.0);
     EXPECT_EQ(again.walls.at(1).supports[0].min[1], 0.09);
+    // --set addresses a support by name or index.
+    const CaseConfig set = isph::io::parse_case_string(
+        free_box_2d, "free.toml",
+        {"wall.girder.support.right.friction=0.2", "wall[1].support[0].capacity=80"});
+    EXPECT_EQ(set.walls.at(1).supports[1].friction, 0.2);
+    EXPECT_EQ(set.walls.at(1).supports[0].capacity, 80.0);
+    EXPECT_NE(free_error_of(free_box_2d, {"wall.girder.support.middle.friction=0.2"})
+                  .find("no support named 'middle'"),
+              std::string::npos);
 }
 
 TEST(CaseSchema, FreeBodyKeysAreChecked)
