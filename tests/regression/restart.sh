@@ -128,6 +128,46 @@ same "$out/gate_straight" "$out/gate_restarted"
 cmp -s "$out/gate_straight/bodies.csv" "$out/gate_restarted/bodies.csv" \
   || { echo "FAIL: bodies.csv differs after the gate's restart"; fail=1; }
 [ $fail -eq $fail_before ] && echo "ok   a moving gate's restart from $gate_first is bit-identical"
+# 2e. A free body (a 0.1 x 0.06 m box of 600 kg/m^3 on two bearing pads, struck by the dam
+#     break across the checkpoint at 0.1 s): its rigid state and lagged loads are in the
+#     checkpoint and the rigid world keeps no contact cache, so the restart is bit-identical.
+free_file="$out/free.toml"
+cat "$src/cases/dambreak_2d.toml" - > "$free_file" <<'FREE'
+
+[[wall]]
+name = "block"
+box = { min = [0.3, 0.02], max = [0.4, 0.08] }
+side = "outside"
+motion = "free"
+density = 600.0
+
+[[wall.support]]
+name = "pad_up"
+min = [0.3, 0.0]
+max = [0.32, 0.02]
+friction = 0.3
+
+[[wall.support]]
+name = "pad_down"
+min = [0.38, 0.0]
+max = [0.4, 0.02]
+friction = 0.3
+FREE
+"$isph" run "$free_file" --out "$out/free_straight" "${common[@]}" || { echo "FAIL: free run"; fail=1; }
+free_first=$(ls "$out/free_straight/checkpoints" | grep '^checkpoint_' | head -1)
+cp -r "$out/free_straight" "$out/free_restarted"
+"$isph" run "$free_file" --out "$out/free_restarted" "${common[@]}" \
+  --restart "$out/free_restarted/checkpoints/$free_first" || { echo "FAIL: free restart"; fail=1; }
+fail_before=$fail
+same "$out/free_straight" "$out/free_restarted"
+for f in bodies.csv bodies.pvd; do
+  cmp -s "$out/free_straight/$f" "$out/free_restarted/$f" \
+    || { echo "FAIL: $f differs after the free body's restart"; fail=1; }
+done
+moved=$(tail -1 "$out/free_straight/bodies.csv" | cut -d, -f2)
+awk -v x="$moved" 'BEGIN { exit !(x > 0.3501) }' \
+  || { echo "FAIL: the free block did not move (x = $moved m): the test shows nothing"; fail=1; }
+[ $fail -eq $fail_before ] && echo "ok   a free body's restart from $free_first is bit-identical (block at x = $moved m)"
 # 3. Refusals, each exit 2 with a message.
 "$isph" run "$case_file" --out "$out/changed" "${common[@]}" --set ppe.relaxation=0.1 \
   --restart "$out/straight/checkpoints/latest" > "$out/changed.log" 2>&1

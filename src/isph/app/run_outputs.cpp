@@ -566,15 +566,71 @@ template <int Dim> void RunOutputs<Dim>::write_frame(Real t)
             markers_pvd_ = std::make_unique<io::PvdSeries>(out_ + "/markers.pvd");
         markers_pvd_->add(t, mfile);
     }
+    write_body_frames(t);
     ++frame_;
+}
+
+template <int Dim> bool RunOutputs<Dim>::any_moving_body() const
+{
+    return std::any_of(scheme_.bodies().begin(), scheme_.bodies().end(),
+                       [](const auto& b) { return b.moves(); });
+}
+
+template <int Dim> void RunOutputs<Dim>::write_body_frames(Real t)
+{
+    // The moving bodies' frames (docs/outputs.md): a point per moving wall at its reference
+    // point with its axes (the columns of its rotation since set-up), velocity and angular
+    // velocity, for glyphs in ParaView beside the particles.
+    if (!any_moving_body())
+        return;
+    const auto to3 = [](const Vec<Dim>& v)
+    {
+        if constexpr (Dim == 3)
+            return Vec<3>(v);
+        else
+            return Vec<3>(v[0], 0, v[1]);
+    };
+    std::vector<double> points;
+    io::VtkField velocity{"velocity_m_s", 3, {}, {}, {}};
+    io::VtkField omega{"angular_velocity_rad_s", 3, {}, {}, {}};
+    io::VtkField axis_x{"axis_x", 3, {}, {}, {}}, axis_z{"axis_z", 3, {}, {}, {}};
+    io::VtkField index{"wall_index", 1, {}, {}, {}};
+    for (std::size_t b = 0; b < scheme_.bodies().size(); ++b)
+    {
+        const auto& body = scheme_.bodies()[b];
+        if (!body.moves())
+            continue;
+        const Vec<Dim> x = body.to_world(body.moment_point);
+        const Vec<Dim> v = body.motion ? body.motion->velocity_at(t) : body.velocity_at(x);
+        for (const auto& [field, value] :
+             {std::pair{&velocity, to3(v)}, std::pair{&omega, body.angular_velocity},
+              std::pair{&axis_x, to3(body.rotation.col(0))},
+              std::pair{&axis_z, to3(body.rotation.col(Dim - 1))}})
+            field->float64.insert(field->float64.end(), {value[0], value[1], value[2]});
+        const Vec<3> p = to3(x);
+        points.insert(points.end(), {p[0], p[1], p[2]});
+        index.float64.push_back(static_cast<double>(b));
+    }
+    const std::string file = fmt::format("vtk/bodies_{:06d}.vtu", frame_);
+    io::write_vtu(out_ + "/" + file, points, {velocity, omega, axis_x, axis_z, index});
+    if (!bodies_pvd_)
+        bodies_pvd_ = std::make_unique<io::PvdSeries>(out_ + "/bodies.pvd");
+    bodies_pvd_->add(t, file);
 }
 
 template <int Dim> void RunOutputs<Dim>::reopen_frames()
 {
     pvd_ = std::make_unique<io::PvdSeries>(out_ + "/particles.pvd");
+    if (any_moving_body())
+        bodies_pvd_ = std::make_unique<io::PvdSeries>(out_ + "/bodies.pvd");
     for (int f = 0; f < frame_ && f < static_cast<int>(frame_times_.size()); ++f)
+    {
         pvd_->add(frame_times_[static_cast<std::size_t>(f)],
                   fmt::format("vtk/particles_{:06d}.vtu", f));
+        if (bodies_pvd_)
+            bodies_pvd_->add(frame_times_[static_cast<std::size_t>(f)],
+                             fmt::format("vtk/bodies_{:06d}.vtu", f));
+    }
 }
 
 template class RunOutputs<2>;

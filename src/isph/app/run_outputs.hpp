@@ -49,6 +49,9 @@ public:
     void write_particles_vtu(const std::string& path, const std::vector<std::uint8_t>* offending);
     /// After a restart: the .pvd lists the frames written before the checkpoint.
     void reopen_frames();
+    /// vtk/bodies_<frame>.vtu and bodies.pvd: the moving walls' frames (none if no wall moves).
+    void write_body_frames(Real t);
+    bool any_moving_body() const;
 
     /// Peak raw and filtered loads per measured body, from the last write_forces().
     const nlohmann::json& peaks() const { return peaks_; }
@@ -80,7 +83,7 @@ private:
     neighbors::CellGrid<Dim> measure_grid_;
     std::unique_ptr<io::CsvWriter> series_, gauges_, probes_;
     std::unique_ptr<io::CsvWriter> bodies_; ///< bodies.csv, when a wall moves
-    std::unique_ptr<io::PvdSeries> pvd_, markers_pvd_;
+    std::unique_ptr<io::PvdSeries> pvd_, markers_pvd_, bodies_pvd_;
     int frame_ = 0;
     std::vector<double> frame_times_;
     std::vector<Real> front_arrival_; ///< s from start_time, the front reaching each gauge's x
