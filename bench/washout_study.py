@@ -4,8 +4,8 @@ bearing pads (examples/nakao2011/flume_2d_washout.toml), for each girder density
 and bearing friction coefficient of --frictions. Per run, from summary.json, bodies.csv and
 forces.csv: when the girder left its bearings (summary.json bodies.girder.left_supports_at_s),
 when it first slid (its reference point 1 mm from where it was set up), where it ended, and the
-quasi-static washout criterion of the same run's load: the first time the raw horizontal load
-exceeds mu (W - F_z), W the girder's weight (its F_z counts upward). A run whose summary.json
+quasi-static washout criterion of the same run's load: the first time the horizontal load (raw,
+and 15 Hz low-passed) exceeds mu (W - F_z), W the girder's weight (its F_z counts upward). A run whose summary.json
 exists is read, not rerun. Writes a JSON file, prints a markdown table and draws the girder's
 paths; not a test.
 
@@ -46,11 +46,16 @@ def run(isph, out, threads, density, friction):
     criterion = next((float(t) for t, fx, fz in zip(forces["time_s"], forces["girder_fx_N_per_m"],
                                              forces["girder_fz_N_per_m"])
                       if fx > friction * (weight - fz)), None)
+    criterion_lp = next((float(t) for t, fx, fz in zip(forces["time_s"],
+                                                       forces["girder_fx_lp15_N_per_m"],
+                                                       forces["girder_fz_lp15_N_per_m"])
+                         if fx > friction * (weight - fz)), None)
     return {"density_kg_m3": density, "bearing_friction": friction,
             "weight_N_per_m": weight,
             "left_supports_at_s": s["bodies"]["girder"]["left_supports_at_s"],
             "first_slide_at_s": slid,
             "criterion_exceeded_at_s": criterion,
+            "criterion_lp15_exceeded_at_s": criterion_lp,
             "final_dx_m": float(bodies["girder_x_m"][-1]) - x0,
             "final_dz_m": float(bodies["girder_z_m"][-1]) - z0,
             "final_rot_y_rad": float(bodies["girder_rot_y_rad"][-1]),
@@ -58,7 +63,7 @@ def run(isph, out, threads, density, friction):
             "path": {"t": [float(v) for v in bodies["time_s"][::20]],
                      "x": [float(v) for v in bodies["girder_x_m"][::20]],
                      "z": [float(v) for v in bodies["girder_z_m"][::20]]},
-            "commit": s.get("commit")}
+            "build": s["build"]["git"]}
 
 
 def fmt(v, spec):
@@ -84,12 +89,13 @@ def main():
     os.makedirs(os.path.dirname(a.json), exist_ok=True)
     with open(a.json, "w") as f:
         json.dump({"case": os.path.relpath(CASE, ROOT), "runs": runs}, f, indent=1)
-    print("| density kg/m^3 | bearing mu | W N/m | criterion mu(W-Fz) first exceeded s | "
-          "first slide s | left bearings s | final dx m | final rot rad |")
+    print("| density kg/m^3 | bearing mu | W N/m | mu (W - F_z) first exceeded, raw / 15 Hz, s | "
+          "first slide (1 mm) s | left bearings s | final dx m | final rot rad |")
     print("|---|---|---|---|---|---|---|---|")
     for r in runs:
         print(f"| {r['density_kg_m3']:g} | {r['bearing_friction']:g} | "
-              f"{r['weight_N_per_m']:.1f} | {fmt(r['criterion_exceeded_at_s'], '.3f')} | "
+              f"{r['weight_N_per_m']:.1f} | {fmt(r['criterion_exceeded_at_s'], '.3f')} / "
+              f"{fmt(r['criterion_lp15_exceeded_at_s'], '.3f')} | "
               f"{fmt(r['first_slide_at_s'], '.3f')} | {fmt(r['left_supports_at_s'], '.3f')} | "
               f"{r['final_dx_m']:.3f} | {r['final_rot_y_rad']:.2f} |")
     try:

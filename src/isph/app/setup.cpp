@@ -430,6 +430,27 @@ template <int Dim> void build_free_bodies(const io::CaseConfig& config, Setup<Di
         }
     if (bed)
         world->add_bed(bed_z);
+    // A box container's sides and ends hold the bodies in too (slabs outside its faces, as
+    // thick as its shortest side); other containers give the bed only.
+    for (std::size_t w = 0; w < s.wall_shapes.size(); ++w)
+    {
+        if (!s.wall_fluid_inside[w] || !config.walls[w].box)
+            continue;
+        Vec<Dim> lo, hi;
+        s.wall_shapes[w]->bounds(lo, hi);
+        const Vec<Dim> size = hi - lo;
+        const Real thick = size.minCoeff();
+        for (int axis = 0; axis < Dim - 1; ++axis) // the horizontal axes: x (and y)
+            for (const int side : {-1, 1})
+            {
+                Vec<Dim> centre = (lo + hi) / 2, half = size / 2 + Vec<Dim>::Constant(thick);
+                centre[axis] = side < 0 ? lo[axis] - thick / 2 : hi[axis] + thick / 2;
+                half[axis] = thick / 2;
+                half[Dim - 1] = size[Dim - 1] / 2 + thick; // up past the top: no way over it
+                centre[Dim - 1] = lo[Dim - 1] + size[Dim - 1] / 2 + thick;
+                world->add_wall(to3(centre), to3(half).cwiseMax(Vec<3>::Constant(1e-3)));
+            }
+    }
     s.rigid_world = std::move(world);
     s.rigid_substeps = substeps;
 }

@@ -188,6 +188,12 @@ struct RigidWorld::Impl
     Tag bed_tag;
     std::unique_ptr<btBoxShape> bed_shape;
     std::unique_ptr<btRigidBody> bed;
+    /// Fixed boxes of the container (add_wall): solid like the bed, frictionless (a support
+    /// of no body, friction 0: a flume's smooth side walls, and with friction on the wall as
+    /// well as the bed Dantzig's pivoting fails on a block pushed into a corner).
+    Tag wall_tag{Kind::support, -1, 0.0};
+    std::vector<std::unique_ptr<btBoxShape>> wall_shapes;
+    std::vector<std::unique_ptr<btRigidBody>> walls;
     int fallbacks = 0;
 
     Impl(bool planar_, const Vec3& g) : planar(planar_), gravity(g)
@@ -351,6 +357,26 @@ void RigidWorld::add_bed(Real z)
     impl_->bed->setUserPointer(&impl_->bed_tag);
 }
 
+void RigidWorld::add_wall(const Vec3& centre, const Vec3& half_extent)
+{
+    if (!(half_extent.minCoeff() > 0))
+        throw std::invalid_argument("RigidWorld::add_wall: needs a positive half extent");
+    Vec3 half = half_extent;
+    if (impl_->planar)
+        half.y() = std::max<Real>(half.y(), 0.5); // the slabs' whole width
+    auto shape = std::make_unique<btBoxShape>(bt(half));
+    shape->setMargin(margin);
+    shape->initializePolyhedralFeatures();
+    btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, shape.get());
+    info.m_startWorldTransform.setIdentity();
+    info.m_startWorldTransform.setOrigin(bt(centre));
+    info.m_restitution = 0;
+    auto rb = std::make_unique<btRigidBody>(info);
+    rb->setUserPointer(&impl_->wall_tag);
+    impl_->wall_shapes.push_back(std::move(shape));
+    impl_->walls.push_back(std::move(rb));
+}
+
 void RigidWorld::set_load(int body, const Vec3& force, const Vec3& moment)
 {
     Impl::Body& b = impl_->body_at(body);
@@ -415,6 +441,8 @@ void RigidWorld::advance(Real dt, int substeps)
     }
     if (im.bed)
         world.addRigidBody(im.bed.get());
+    for (auto& w : im.walls)
+        world.addRigidBody(w.get());
 
     // Impulses on the body (N s) from each support over the advance and over one sub-step.
     struct Sum

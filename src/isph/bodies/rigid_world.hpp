@@ -82,6 +82,9 @@ public:
     /// A fixed horizontal bed at height z (m) that no body passes through, with the body's own
     /// friction coefficient.
     void add_bed(Real z);
+    /// A fixed, frictionless box (m; a container's side or end wall) no body passes through
+    /// (2D: its y half extent is at least 0.5).
+    void add_wall(const Vec3& centre, const Vec3& half_extent);
 
     /// The fluid's load on body `body` over the next advance: force (N) and moment (N m) about
     /// its centre of mass, world axes (2D: per metre; only x, z of the force and y of the

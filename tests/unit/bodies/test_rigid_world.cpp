@@ -319,6 +319,35 @@ TEST(RigidWorld, RestingUnderAMomentDoesNotCreep)
     }
 }
 
+// A container wall (add_wall) stops a block pushed along the bed into it, 2D and 3D: the block
+// ends against the wall's face, not through it.
+TEST(RigidWorld, AContainerWallStopsABlock)
+{
+    for (bool planar : {true, false})
+    {
+        RigidWorld w(planar, Vec3(0, 0, -g));
+        const Real m = 2.0, mu = 0.3;
+        w.add_body(box(planar, Vec3(0.3, 0, 0.025), Vec3(0.1, 0.1, 0.05), m, mu));
+        w.add_bed(0.0);
+        w.add_wall(Vec3(0.55, 0, 0.25), Vec3(0.05, 0.5, 0.25)); // its face at x = 0.5
+        Real furthest = 0;
+        for (int i = 0; i < 500; ++i)
+        {
+            w.set_load(0, Vec3(2 * mu * m * g, 0, 0), Vec3::Zero());
+            w.advance(2e-3, 20);
+            furthest = std::max(furthest, w.state(0).centre_of_mass.x());
+        }
+        // The block's front face (x + 0.05) at the wall's face (0.5) within the contact's
+        // overlap at impact (v h: under 1e-4 m here).
+        EXPECT_NEAR(w.state(0).centre_of_mass.x(), 0.45, 1e-4) << planar;
+        EXPECT_LT(furthest, 0.45 + 1e-4) << planar;
+        // Against the wall and the bed at once Dantzig's pivoting fails on some sub-steps and
+        // the solve falls back to Bullet's iterative one (docs/bodies.md); reported, not held.
+        std::printf("%s block against a wall: %d of 10000 sub-steps fell back\n",
+                    planar ? "2D" : "3D", w.solver_fallbacks());
+    }
+}
+
 // Restart: world B, built from the same specs and given A's state and broken flags after N/2
 // advances, reproduces A's remaining advances bit for bit (a fresh Bullet world per advance:
 // nothing else carries over). The block is rotated (its inertia is not diagonal), slides under a
