@@ -545,9 +545,9 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
                 // The surface splits the lattice: points on the solid side are the wall's
                 // (geometry::wall_layers), points on the fluid side are fluid, so fluid and walls
                 // together fill the lattice with no gap. Axis-aligned walls at multiples of dp
-                // leave every point dp/2 off the surface either way; before, fluid closer than
-                // dp/2 was dropped, which left a void band along slanted faces that the fluid
-                // flowed into (the girder in still water: docs/theory.md, "Set-up").
+                // leave every point dp/2 off the surface either way; dropping the fluid closer
+                // than dp/2 would leave a void band along slanted faces that the fluid flows
+                // into (the girder in still water: docs/theory.md, "Set-up").
                 if (d <= tol)
                     keep = false;
             }

@@ -112,6 +112,9 @@ struct WallSpec
     Real motion_phase = 0;                               ///< rad (sinusoid)
     /// Rows of t (s) and the displacement (m, dimensions components) of the table law.
     std::vector<std::array<Real, 4>> motion_table;
+    /// The table law's rows from a CSV file instead (as written; the file read).
+    std::string motion_table_file;
+    std::string motion_table_path;
     /// A free wall's density (kg/m^3) or mass (kg; 2D: kg/m), exactly one of them.
     std::optional<Real> density;
     std::optional<Real> mass;

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -720,14 +721,91 @@ void load_mesh(const Table& t, WallSpec& w)
 
 void read_free_body(const Table& t, WallSpec& w);
 
+/// A table law's rows from a CSV file (motion_table_file, relative to the case file's folder):
+/// one row of `width` numbers per line, '#' comments, blank lines and one header line of names
+/// allowed; times strictly increasing from >= 0, at least two rows. Errors name the file's
+/// line.
+void read_motion_table_file(const Table& t, WallSpec& w, std::size_t width,
+                            const std::string& row_what)
+{
+    const Reader& r = t.reader();
+    const toml::node* n = t.get("motion_table_file");
+    const std::filesystem::path file(w.motion_table_file);
+    w.motion_table_path =
+        (file.is_absolute() ? file : std::filesystem::path(r.file()).parent_path() / file)
+            .lexically_normal()
+            .string();
+    std::ifstream in(w.motion_table_path);
+    if (!in)
+        r.fail(n, t.key("motion_table_file"),
+               "cannot open the motion table '" + w.motion_table_path + "'");
+    std::string line;
+    long number = 0;
+    bool header_allowed = true;
+    const auto fail = [&](const std::string& what)
+    { throw InputError(w.motion_table_path, number, t.key("motion_table_file"), what); };
+    while (std::getline(in, line))
+    {
+        ++number;
+        if (const auto hash = line.find('#'); hash != std::string::npos)
+            line.erase(hash);
+        if (line.find_first_not_of(" \t\r") == std::string::npos)
+            continue;
+        std::vector<Real> v;
+        std::stringstream fields(line);
+        std::string field;
+        bool numeric = true;
+        while (std::getline(fields, field, ','))
+        {
+            char* end = nullptr;
+            const double x = std::strtod(field.c_str(), &end);
+            while (end != nullptr && (*end == ' ' || *end == '\t' || *end == '\r'))
+                ++end;
+            if (end == field.c_str() || (end != nullptr && *end != '\0') || !std::isfinite(x))
+                numeric = false;
+            v.push_back(x);
+        }
+        if (!numeric && header_allowed && w.motion_table.empty())
+        {
+            header_allowed = false; // a header line of column names
+            continue;
+        }
+        if (!numeric || v.size() != width)
+            fail("expected a row of " + row_what + " separated by commas, found '" + line + "'");
+        if (w.motion_table.empty() && v[0] < 0)
+            fail("the table's first time must be >= 0, found " + plain_number(v[0]));
+        if (!w.motion_table.empty() && !(v[0] > w.motion_table.back()[0]))
+            fail("the table's times must increase strictly: t = " + plain_number(v[0]) +
+                 " s follows t = " + plain_number(w.motion_table.back()[0]) + " s");
+        std::array<Real, 4> row{0, 0, 0, 0};
+        for (std::size_t j = 0; j < width; ++j)
+            row[j] = v[j];
+        w.motion_table.push_back(row);
+        header_allowed = false;
+    }
+    if (w.motion_table.size() < 2)
+        r.fail(n, t.key("motion_table_file"),
+               "a motion table needs at least 2 rows, '" + w.motion_table_path + "' has " +
+                   std::to_string(w.motion_table.size()));
+}
+
 /// A wall's motion keys (docs/bodies.md): each law's own keys, and none of them on a fixed wall.
 void read_motion(const Table& t, WallSpec& w)
 {
     const Reader& r = t.reader();
     t.handled("motion_table");
+    t.handled("motion_table_file");
+    if (const toml::node* f = t.get("motion_table_file"))
+    {
+        const auto v = f->value<std::string>();
+        if (!v || v->empty())
+            r.fail(f, t.key("motion_table_file"),
+                   "wrong type: expected a file name (a string), found " + found(*f));
+        w.motion_table_file = *v;
+    }
     static const char* const law_keys[] = {"motion_law",   "motion_velocity",  "motion_start",
                                            "motion_end",   "motion_amplitude", "motion_period",
-                                           "motion_phase", "motion_table"};
+                                           "motion_phase", "motion_table",     "motion_table_file"};
     static const char* const free_keys[] = {"density",  "mass",     "added_mass",
                                             "friction", "substeps", "support"};
     if (w.motion != "free")
@@ -765,6 +843,7 @@ void read_motion(const Table& t, WallSpec& w)
     only_for("motion_period", "sinusoid");
     only_for("motion_phase", "sinusoid");
     only_for("motion_table", "table");
+    only_for("motion_table_file", "table");
     if (w.motion_law == "table")
         for (const char* k : {"motion_start", "motion_end"})
             if (const toml::node* n = t.get(k))
@@ -792,8 +871,19 @@ void read_motion(const Table& t, WallSpec& w)
     const std::size_t width = 1 + static_cast<std::size_t>(r.dims);
     const std::string row_what =
         std::to_string(width) + (r.dims == 3 ? " numbers [t, dx, dy, dz]" : " numbers [t, dx, dz]");
+    if (!w.motion_table_file.empty())
+    {
+        if (n != nullptr)
+            r.fail(n, key,
+                   "give one of 'motion_table' and 'motion_table_file', found both "
+                   "(motion_table_file at line " +
+                       std::to_string(r.line_of(t.get("motion_table_file"))) + ")");
+        read_motion_table_file(t, w, width, row_what);
+        return;
+    }
     if (n == nullptr)
-        t.missing("motion_table", "motion_law = \"table\" needs rows of " + row_what);
+        t.missing("motion_table", "motion_law = \"table\" needs rows of " + row_what +
+                                      " (or motion_table_file, a CSV file of them)");
     const auto* a = n->as_array();
     if (a == nullptr)
         r.fail(n, key,
@@ -1690,6 +1780,13 @@ std::string resolved_case_toml(const CaseConfig& c)
                                {
                                    if (w.side == WallSpec::Side::inside)
                                        line(k, w.open_top);
+                               }
+                               else if (k.key == "motion_table_file")
+                               {
+                                   if (!w.motion_table_file.empty())
+                                       os << "# motion_table_file: "
+                                          << schema::toml_string(w.motion_table_file)
+                                          << " (its rows in motion_table)\n";
                                }
                                else if (k.key == "motion_table")
                                {

@@ -827,6 +827,15 @@ std::vector<Key> make_keys()
          .doc_range = "required with that law"},
 
         {.table = "wall",
+         .key = "motion_table_file",
+         .type = Type::shape,
+         .resolved = R::by_code,
+         .doc = "the rows of `motion_law = \"table\"` from a CSV file (relative to the case "
+                "file's folder): a row of t, dx, dz (3D: t, dx, dy, dz) per line, `#` comments "
+                "and one header line allowed; the resolved case holds its rows",
+         .doc_type = "string (a file name)",
+         .doc_range = "with that law, instead of `motion_table`"},
+        {.table = "wall",
          .key = "density",
          .unit = "kg/m^3",
          .def = none(),

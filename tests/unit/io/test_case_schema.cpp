@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include <algorithm>
 #include <fstream>
 #include <set>
@@ -300,7 +303,7 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
     {
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
             k.key.starts_with("mesh") || k.key == "dt" || k.key == "motion_velocity" ||
-            k.key == "motion_table" || k.table == "support" ||
+            k.key == "motion_table" || k.key == "motion_table_file" || k.table == "support" ||
             (k.table == "wall" &&
              (k.key == "density" || k.key == "mass" || k.key == "added_mass" ||
               k.key == "friction" || k.key == "substeps" || k.key == "support")))
@@ -538,4 +541,53 @@ TEST(CaseSchema, FreeBodyKeysAreChecked)
     std::string dup = free_box_2d;
     dup.replace(dup.find("name = \"right\""), 14, "name = \"left\"");
     EXPECT_NE(free_error_of(dup, {}).find("duplicate support name"), std::string::npos);
+}
+
+TEST(CaseSchema, MotionTableFromACsvFile)
+{
+    // motion_law = "table" with its rows in a CSV file beside the case: a header line and
+    // comments skipped, the rows read as motion_table would give them; the resolved case
+    // holds the rows (so a restart checks them) and names the file in a comment.
+    const auto dir = std::filesystem::temp_directory_path() / "isph_motion_table_test";
+    std::filesystem::create_directories(dir);
+    {
+        std::ofstream csv(dir / "gate.csv");
+        csv << "# gate lift\nt_s,dx_m,dy_m,dz_m\n0, 0, 0, 0\n0.5, 0, 0, 0.25 # half way\n"
+               "1.0, 0, 0, 0.4\n";
+    }
+    const std::string case_path = (dir / "case.toml").string();
+    {
+        std::ofstream out(case_path);
+        out << minimal_3d;
+    }
+    const CaseConfig c = isph::io::read_case_file(
+        case_path, {"wall[0].motion=prescribed", "wall[0].motion_law=table",
+                    "wall[0].motion_table_file=\"gate.csv\""});
+    ASSERT_EQ(c.walls[0].motion_table.size(), 3u);
+    EXPECT_EQ(c.walls[0].motion_table[1][0], 0.5);
+    EXPECT_EQ(c.walls[0].motion_table[1][3], 0.25);
+    const std::string resolved = isph::io::resolved_case_toml(c);
+    EXPECT_NE(resolved.find("# motion_table_file: \"gate.csv\""), std::string::npos) << resolved;
+    EXPECT_EQ(isph::io::parse_case_string(resolved, "resolved.toml").walls[0].motion_table,
+              c.walls[0].motion_table);
+    // A bad row names the CSV file and its line.
+    {
+        std::ofstream csv(dir / "bad.csv");
+        csv << "0, 0, 0, 0\n0.5, 0, 0\n";
+    }
+    try
+    {
+        (void)isph::io::read_case_file(case_path,
+                                       {"wall[0].motion=prescribed", "wall[0].motion_law=table",
+                                        "wall[0].motion_table_file=\"bad.csv\""});
+        ADD_FAILURE() << "a short row was accepted";
+    }
+    catch (const isph::InputError& e)
+    {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("bad.csv"), std::string::npos) << what;
+        EXPECT_NE(what.find(":2"), std::string::npos) << what;
+        EXPECT_NE(what.find("expected a row of 4 numbers"), std::string::npos) << what;
+    }
+    std::filesystem::remove_all(dir);
 }
