@@ -70,28 +70,41 @@ double mean_over(const std::vector<double>& t, const std::vector<double>& v, dou
     return n > 0 ? sum / n : std::nan("");
 }
 
+/// A floating box's mean draft (the far gauge's level minus the box's bottom, its centre less
+/// half its height) and mean fluid vertical force over [t0, t1].
+struct Floating
+{
+    double draft = 0, fz = 0, level = 0, z_centre = 0;
+};
+
+Floating floating_over(const std::string& out, double half_height, const std::string& fz_column,
+                       double t0, double t1)
+{
+    const auto bodies = physics_test::read_csv(out + "/bodies.csv");
+    const auto gauges = physics_test::read_csv(out + "/gauges.csv");
+    const auto forces = physics_test::read_csv(out + "/forces.csv");
+    Floating f;
+    f.z_centre = mean_over(bodies.at("time_s"), bodies.at("box_z_m"), t0, t1);
+    f.level = mean_over(gauges.at("time_s"), gauges.at("G_level_m"), t0, t1);
+    f.draft = f.level - (f.z_centre - half_height);
+    f.fz = mean_over(forces.at("time_s"), forces.at(fz_column), t0, t1);
+    return f;
+}
+
 } // namespace
 
 TEST(FreeBody, BoxOfHalfTheWaterDensityFloatsAtHalfItsHeight)
 {
     const std::string out = physics_test::run_case_text(box_case, "floating_box", {});
-    const auto bodies = physics_test::read_csv(out + "/bodies.csv");
-    const auto gauges = physics_test::read_csv(out + "/gauges.csv");
-    const auto forces = physics_test::read_csv(out + "/forces.csv");
-    const auto& t = bodies.at("time_s");
-    ASSERT_GT(t.size(), 100u);
-    // Over the last 1.5 s: the box's centre (its reference point) and the water level far from
-    // it. The draft is the level minus the box's bottom (centre - 0.05 m).
-    const double z_centre = mean_over(t, bodies.at("box_z_m"), 1.5, 3.0);
-    const double level = mean_over(gauges.at("time_s"), gauges.at("G_level_m"), 1.5, 3.0);
-    const double draft = level - (z_centre - 0.05);
+    // Over the last 1.5 s (about three heave periods).
+    const Floating f = floating_over(out, 0.05, "box_fz_N_per_m", 1.5, 3.0);
     // Archimedes: draft = (rho_body / rho) * height = 0.05 m. Issue 25's tolerance: one particle
     // spacing (0.01 m), the resolution of the free surface and of the wall surface.
-    EXPECT_NEAR(draft, 0.05, 0.01) << "level " << level << " m, box centre " << z_centre << " m";
+    EXPECT_NEAR(f.draft, 0.05, 0.01) << "level " << f.level << " m, box centre " << f.z_centre;
     // The fluid's vertical force on the box balances its weight, 500 * 0.02 * 9.81 = 98.1 N/m,
-    // within 2 % (issue 25), averaged over the last 1.5 s (about three heave periods).
-    const double fz = mean_over(forces.at("time_s"), forces.at("box_fz_N_per_m"), 1.5, 3.0);
-    EXPECT_NEAR(fz, 98.1, 0.02 * 98.1);
+    // within 2 % (issue 25).
+    EXPECT_NEAR(f.fz, 98.1, 0.02 * 98.1);
+    const auto bodies = physics_test::read_csv(out + "/bodies.csv");
     // It floats upright: its rotation stays small (a box of this shape is stable in roll).
     const auto& rot = bodies.at("box_rot_y_rad");
     EXPECT_LT(std::abs(rot.back()), 0.05);
@@ -155,20 +168,13 @@ vtk_interval = 0
 series_interval = 0.01
 )";
     const std::string out = physics_test::run_case_text(box_3d, "floating_box_3d", {});
-    const auto bodies = physics_test::read_csv(out + "/bodies.csv");
-    const auto gauges = physics_test::read_csv(out + "/gauges.csv");
-    const auto forces = physics_test::read_csv(out + "/forces.csv");
-    const auto& t = bodies.at("time_s");
-    ASSERT_GT(t.size(), 60u);
-    const double z_centre = mean_over(t, bodies.at("box_z_m"), 0.6, 1.2);
-    const double level = mean_over(gauges.at("time_s"), gauges.at("G_level_m"), 0.6, 1.2);
-    const double draft = level - (z_centre - 0.05);
+    // Over the last 0.6 s (about two heave periods).
+    const Floating f = floating_over(out, 0.05, "box_fz_N", 0.6, 1.2);
     // Archimedes: 0.05 m, within one particle spacing (0.02 m here; issue 25).
-    EXPECT_NEAR(draft, 0.05, 0.02) << "level " << level << " m, box centre " << z_centre << " m";
-    // Weight 500 * 0.004 * 9.81 = 19.62 N, balanced within 2 % over the last 0.6 s (about
-    // two heave periods).
-    const double fz = mean_over(forces.at("time_s"), forces.at("box_fz_N"), 0.6, 1.2);
-    EXPECT_NEAR(fz, 19.62, 0.02 * 19.62);
+    EXPECT_NEAR(f.draft, 0.05, 0.02) << "level " << f.level << " m, box centre " << f.z_centre;
+    // Weight 500 * 0.004 * 9.81 = 19.62 N, balanced within 2 %.
+    EXPECT_NEAR(f.fz, 19.62, 0.02 * 19.62);
+    const auto bodies = physics_test::read_csv(out + "/bodies.csv");
     // Upright: the quaternion stays near the identity (|q_w| = cos(angle / 2) > 0.999: the
     // rotation angle is below 5 degrees), and it does not drift across the tank.
     EXPECT_GT(std::abs(bodies.at("box_qw").back()), 0.999);
