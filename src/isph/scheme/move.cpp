@@ -165,8 +165,10 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
                 load.moment +
                 bodies::moment_about<Dim>(body.to_world(body.moment_point) - com, load.force()) +
                 body.lagged_guard_moment;
-            // Added-mass stabilisation: the world carries m + m_A (gravity included), so the
-            // load gains m_A (a^n - g) and I_A alpha^n; exact once the motion is steady.
+            // Added-mass stabilisation (docs/theory.md, "Free bodies"; after the added-mass
+            // partitioned scheme of Banks, Henshaw & Schwendeman 2014): the world carries
+            // m + m_A (gravity included), so the load gains m_A (a^n - g) and I_A alpha^n; exact
+            // once the motion is steady, stable for m_A > (m_a - m) / 2.
             const Vec<Dim> stabilise = body.added_mass * (body.acceleration - parameters_.gravity);
             rigid_world_->set_load(body.free_index, to3<Dim>(Vec<Dim>(force + stabilise)),
                                    moment + body.added_inertia * body.angular_acceleration);

@@ -431,3 +431,92 @@ side = "outside"
                   .find("key 'wall[1].mesh_scale': value 0.0 is out of range: must be > 0"),
               std::string::npos);
 }
+
+// Mass properties (Shape::mass_properties: the free bodies' mass, centre of mass and inertia),
+// each against an independent reference.
+TEST(MassProperties, PolygonAgainstABruteForceSum)
+{
+    // The founding paper's girder section (inverted trapezoid), both orientations, against the
+    // midpoint sum over a 2000 x 600 grid of its bounding box (the inside test of the shape): the
+    // sum's error is the boundary cells', about one cell width over the section's size (5e-4).
+    const std::vector<std::array<Real, 2>> girder{
+        {3.0, 0.11}, {3.2, 0.11}, {3.16, 0.05}, {3.04, 0.05}};
+    std::vector<std::array<Real, 2>> reversed(girder.rbegin(), girder.rend());
+    for (const auto& section : {girder, reversed})
+    {
+        const auto shape = geometry::make_polygon(section);
+        const auto m = shape->mass_properties();
+        EXPECT_NEAR(m.volume, (0.2 + 0.12) / 2 * 0.06, 1e-15); // trapezoid area
+        const int nx = 2000, nz = 600;
+        const Real dx = 0.2 / nx, dz = 0.06 / nz;
+        Real area = 0;
+        Vec<2> first = Vec<2>::Zero();
+        Mat<2> second = Mat<2>::Zero();
+        for (int i = 0; i < nx; ++i)
+            for (int k = 0; k < nz; ++k)
+            {
+                const Vec<2> x(3.0 + (i + 0.5) * dx, 0.05 + (k + 0.5) * dz);
+                if (shape->closest(x).signed_distance >= 0)
+                    continue;
+                area += dx * dz;
+                first += dx * dz * x;
+                second += dx * dz * x * x.transpose();
+            }
+        const Vec<2> c = first / area;
+        const Mat<2> central = second - area * c * c.transpose();
+        EXPECT_NEAR(m.centroid[0], 3.1, 1e-12);        // symmetric about x = 3.1
+        EXPECT_NEAR(m.centroid[1], c[1], 5e-4 * 0.06); // the grid's
+        // The trapezoid's centroid height from its narrow bottom: h (2a + b) / (3 (a + b)).
+        EXPECT_NEAR(m.centroid[1] - 0.05, 0.06 * (2 * 0.2 + 0.12) / (3 * 0.32), 1e-12);
+        for (int a = 0; a < 2; ++a)
+            EXPECT_NEAR(m.second_moment(a, a), central(a, a), 2e-3 * central(a, a)) << a;
+        EXPECT_NEAR(m.second_moment(0, 1), 0, 1e-15); // symmetric section
+    }
+}
+
+TEST(MassProperties, PrismBoxAndSphereAgainstTheirMeshesAndFormulas)
+{
+    // The extruded polygon (section formulas times the length) against the same prism as a
+    // triangle mesh (signed tetrahedra): two independent computations, equal to round-off.
+    const std::vector<std::array<Real, 2>> section{
+        {0.0, 0.0}, {0.3, 0.05}, {0.25, 0.2}, {0.02, 0.15}};
+    const auto extruded = geometry::make_extruded_polygon(section, -0.1, 0.4)->mass_properties();
+    const auto meshed = geometry::make_mesh_shape(prism(section, -0.1, 0.4))->mass_properties();
+    EXPECT_NEAR(extruded.volume, meshed.volume, 1e-14);
+    EXPECT_LT((extruded.centroid - meshed.centroid).norm(), 1e-13);
+    EXPECT_LT((extruded.second_moment - meshed.second_moment).norm(), 1e-14);
+    // A box: V = abc, S_xx = V a^2 / 12, no products.
+    const Vec<3> lo(0.1, -0.2, 0.0), hi(0.4, 0.0, 0.1);
+    const auto box = geometry::make_box<3>(lo, hi)->mass_properties();
+    const auto box_mesh = geometry::make_mesh_shape(cube(lo, hi))->mass_properties();
+    EXPECT_NEAR(box.volume, 0.3 * 0.2 * 0.1, 1e-15);
+    EXPECT_NEAR(box.second_moment(0, 0), 0.006 * 0.09 / 12, 1e-15);
+    EXPECT_LT((box.second_moment - box_mesh.second_moment).norm(), 1e-15);
+    EXPECT_LT((box.centroid - box_mesh.centroid).norm(), 1e-15);
+    // An icosphere inscribed in the sphere of radius r holds the ball of its inradius r_in (the
+    // nearest triangle plane to the centre): volume and S_ii = int x^2 dV (about the centre,
+    // which is the centroid) lie between the balls' 4/3 pi rho^3 and 4/15 pi rho^5.
+    const Real r = 0.05;
+    const Vec<3> centre(1, 2, 3);
+    const TriangleMesh ball = geometry::icosphere(centre, r, 4);
+    Real r_in = r;
+    for (const auto& t : ball.triangles)
+    {
+        const Vec<3>& a = ball.vertices[t[0]];
+        const Vec<3> n = (ball.vertices[t[1]] - a).cross(ball.vertices[t[2]] - a).normalized();
+        r_in = std::min(r_in, std::abs(n.dot(a - centre)));
+    }
+    const auto sphere = geometry::make_mesh_shape(ball)->mass_properties();
+    const auto ball_volume = [](Real rho)
+    { return 4.0 / 3.0 * std::numbers::pi * std::pow(rho, 3); };
+    const auto ball_moment = [](Real rho)
+    { return 4.0 / 15.0 * std::numbers::pi * std::pow(rho, 5); };
+    EXPECT_GT(sphere.volume, ball_volume(r_in));
+    EXPECT_LT(sphere.volume, ball_volume(r));
+    EXPECT_LT((sphere.centroid - centre).norm(), 1e-12);
+    for (int a = 0; a < 3; ++a)
+    {
+        EXPECT_GT(sphere.second_moment(a, a), ball_moment(r_in)) << a;
+        EXPECT_LT(sphere.second_moment(a, a), ball_moment(r)) << a;
+    }
+}
