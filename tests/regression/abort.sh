@@ -3,7 +3,7 @@
 # diagnosis naming the check, writes abort_<step>.vtu with the offending particles flagged and
 # a checkpoint of the last good step, leaves particles.pvd listing only complete frames, and the
 # run continues from that checkpoint (checks.* are safe to change on a restart) to the same
-# result as a run that never aborted.
+# result as a run that never aborted; also with a free body moving at the abort.
 set -u
 isph="$1"; src="$2"; out="$3"
 rm -rf "$out"; mkdir -p "$out"
@@ -59,4 +59,47 @@ for f in series.csv gauges.csv probes.csv particles.pvd; do
   cmp -s "$out/aborted/$f" "$out/straight/$f" || { echo "FAIL: $f differs after abort + restart"; fail=1; }
 done
 [ $fail -eq 0 ] && echo "ok   abort + restart gives the straight run's series bit for bit"
+# The same with a free body moving when the run aborts (a 0.1 x 0.06 m block of 600 kg/m^3 on
+# two bearing pads, carried off by the dam break; the water passes 2.5 m/s at about 0.15 s, when
+# the block has moved 0.1 m): the last good step's checkpoint holds the body's pose, velocity
+# and rigid state of that step, not of the failed one, and the run's totals (the correction
+# energy) of that step.
+free_file="$out/free.toml"
+cat "$case_file" - > "$free_file" <<'FREE'
+
+[[wall]]
+name = "block"
+box = { min = [0.3, 0.02], max = [0.4, 0.08] }
+side = "outside"
+motion = "free"
+density = 600.0
+
+[[wall.support]]
+name = "pad_up"
+min = [0.3, 0.0]
+max = [0.32, 0.02]
+friction = 0.3
+
+[[wall.support]]
+name = "pad_down"
+min = [0.38, 0.0]
+max = [0.4, 0.02]
+friction = 0.3
+FREE
+free_common=(--quiet --set case.end_time=0.2 --set output.vtk_interval=0 --set ppe.amg_reuse_steps=1)
+fail_before=$fail
+"$isph" run "$free_file" --out "$out/free_aborted" "${free_common[@]}" --set checks.max_speed=2.5 \
+  > "$out/free_aborted.log" 2>&1
+rc=$?
+[ $rc -eq 3 ] || { echo "FAIL: the free-body run should abort (exit 3), exit $rc: $(cat "$out/free_aborted.log")"; fail=1; }
+"$isph" run "$free_file" --out "$out/free_aborted" "${free_common[@]}" \
+  --restart "$out/free_aborted/checkpoints/latest" || { echo "FAIL: free-body restart after the abort"; fail=1; }
+"$isph" run "$free_file" --out "$out/free_straight" "${free_common[@]}" || { echo "FAIL: free straight run"; fail=1; }
+for f in series.csv gauges.csv forces.csv bodies.csv; do
+  cmp -s "$out/free_aborted/$f" "$out/free_straight/$f" || { echo "FAIL: $f differs after the free body's abort + restart"; fail=1; }
+done
+moved=$(tail -1 "$out/free_straight/bodies.csv" | cut -d, -f2)
+awk -v x="$moved" 'BEGIN { exit !(x > 0.45) }' \
+  || { echo "FAIL: the free block did not move far (x = $moved m): the test shows nothing"; fail=1; }
+[ $fail -eq $fail_before ] && echo "ok   a free body's abort + restart gives the straight run bit for bit (block at x = $moved m)"
 exit $fail

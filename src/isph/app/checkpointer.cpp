@@ -93,7 +93,7 @@ template <int Dim> void Checkpointer<Dim>::write(const RunParts<Dim>& run, bool 
         {
             if (b.free_index < 0)
                 continue;
-            const bodies::RigidState& r = b.rigid_state;
+            const bodies::RigidState r = world->state(b.free_index);
             const auto& q = r.orientation;
             state.insert(state.end(),
                          {r.centre_of_mass[0], r.centre_of_mass[1], r.centre_of_mass[2], q.w(),
@@ -269,11 +269,8 @@ void Checkpointer<Dim>::restore(const std::string& where, const RunParts<Dim>& r
     ps.for_each_wall_field([&](auto& v)
                            { get_field<Dim>(c, "wall_" + std::to_string(field++), v); });
     const auto removed = c.get<std::uint8_t>("bodies_removed");
-    for (std::size_t b = 0; b < removed.size() && b < run.setup.bodies.size(); ++b)
-    {
+    for (std::size_t b = 0; b < removed.size() && b < run.scheme.bodies().size(); ++b)
         run.scheme.bodies()[b].removed = removed[b] != 0;
-        run.setup.bodies[b].removed = removed[b] != 0;
-    }
     if (auto* world = run.scheme.rigid_world())
     {
         if (!c.has("free_bodies"))
@@ -295,7 +292,6 @@ void Checkpointer<Dim>::restore(const std::string& where, const RunParts<Dim>& r
             r.velocity = Vec<3>(v[7], v[8], v[9]);
             r.angular_velocity = Vec<3>(v[10], v[11], v[12]);
             world->set_state(b.free_index, r);
-            b.rigid_state = r;
             v += 13;
             for (int d = 0; d < Dim; ++d, v += 4)
             {

@@ -133,7 +133,7 @@ void RunChecks<Dim>::count_leaks(Real t, const particles::ParticleSet<Dim>& ps,
     leaks = std::max<std::int64_t>(leaks, pen.inside);
     if (pen.leaked > leaked)
     {
-        const std::string& wall = setup_.bodies[static_cast<std::size_t>(pen.worst_wall)].name;
+        const std::string& wall = bodies[static_cast<std::size_t>(pen.worst_wall)].name;
         if (leaked == 0 && !quiet)
             std::fprintf(stderr,
                          "\nisph: warning: at t = %.6g s, %ld fluid particle(s) lie more "
@@ -171,40 +171,30 @@ template <int Dim> Real RunChecks<Dim>::max_speed_limit() const
 
 template <int Dim>
 void LastGood<Dim>::save(const particles::ParticleSet<Dim>& now, const RunClock& clock,
-                         const RunStatistics& stats,
-                         const std::vector<bodies::WallBody<Dim>>& bodies)
+                         const RunStatistics& stats, const scheme::IsphScheme<Dim>& scheme)
 {
     ps = now;
     t = clock.t;
     max_speed = clock.max_speed;
     steps = clock.steps;
-    removed_total = stats.removed_total;
-    ppe_iterations_sum = stats.ppe_iterations_sum;
-    ppe_iterations_max = stats.ppe_iterations_max;
-    bodies_removed.resize(bodies.size());
-    for (std::size_t b = 0; b < bodies.size(); ++b)
-        bodies_removed[b] = bodies[b].removed;
+    totals = stats;
+    scheme.save_body_state(bodies);
     valid = true;
 }
 
 template <int Dim>
 void LastGood<Dim>::swap_with(particles::ParticleSet<Dim>& now, RunClock& clock,
-                              RunStatistics& stats, std::vector<bodies::WallBody<Dim>>& bodies)
+                              RunStatistics& stats, scheme::IsphScheme<Dim>& scheme)
 {
     using std::swap;
     swap(now, ps);
     swap(clock.t, t);
     swap(clock.max_speed, max_speed);
     swap(clock.steps, steps);
-    swap(stats.removed_total, removed_total);
-    swap(stats.ppe_iterations_sum, ppe_iterations_sum);
-    swap(stats.ppe_iterations_max, ppe_iterations_max);
-    for (std::size_t b = 0; b < bodies.size(); ++b)
-    {
-        const bool removed = bodies[b].removed;
-        bodies[b].removed = bodies_removed[b];
-        bodies_removed[b] = removed;
-    }
+    swap(stats, totals);
+    scheme.save_body_state(swap_buffer);
+    scheme.restore_body_state(bodies);
+    swap(bodies, swap_buffer);
 }
 
 template class RunChecks<2>;

@@ -67,15 +67,17 @@ template <int Dim> struct LastGood
     particles::ParticleSet<Dim> ps;
     Real t = 0, max_speed = 0;
     long steps = 0;
-    std::int64_t removed_total = 0, ppe_iterations_sum = 0;
-    int ppe_iterations_max = 0;
-    std::vector<bool> bodies_removed;
+    /// The run's totals (removed particles, collisions, correction energy, PPE counters).
+    RunStatistics totals;
+    /// The bodies' poses, kinematics, removal and free-body state, so that the last good step's
+    /// checkpoint has its walls where its wall particles are.
+    typename scheme::IsphScheme<Dim>::BodyState bodies, swap_buffer;
 
     void save(const particles::ParticleSet<Dim>& now, const RunClock& clock,
-              const RunStatistics& stats, const std::vector<bodies::WallBody<Dim>>& bodies);
+              const RunStatistics& stats, const scheme::IsphScheme<Dim>& scheme);
     /// Exchange the current state with the last good one (twice restores it).
     void swap_with(particles::ParticleSet<Dim>& now, RunClock& clock, RunStatistics& stats,
-                   std::vector<bodies::WallBody<Dim>>& bodies);
+                   scheme::IsphScheme<Dim>& scheme);
 };
 
 } // namespace isph::app

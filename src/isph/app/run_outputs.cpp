@@ -231,11 +231,11 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
                 probe_row.push_back(0.0);
                 continue;
             }
-            // A moving wall carries its sensor along.
+            // A moving wall carries its sensor along (and turns its normal with it).
             const auto& body = scheme_.bodies()[sensor->wall];
             const auto value =
-                scheme_.surface_pressure(ps, measure_grid_, sensor->point + body.displacement,
-                                         sensor->normal, body, dt, scratch);
+                scheme_.surface_pressure(ps, measure_grid_, body.to_world(sensor->point),
+                                         body.rotate(sensor->normal), body, dt, scratch);
             probe_row.push_back(value ? *value : nan_value);
             continue;
         }
@@ -265,7 +265,7 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
             if (b.free_index < 0)
                 continue;
             const auto* world = scheme_.rigid_world();
-            const bodies::RigidState& state = b.rigid_state;
+            const bodies::RigidState state = world->state(b.free_index);
             if constexpr (Dim == 3)
                 for (const Real q : {state.orientation.w(), state.orientation.x(),
                                      state.orientation.y(), state.orientation.z()})
@@ -287,9 +287,9 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
     // Body loads (in memory; forces.csv is rewritten with raw and filtered columns).
     force_times_.push_back(t);
     std::vector<double> values;
-    for (std::size_t b = 0; b < setup_.bodies.size(); ++b)
+    for (std::size_t b = 0; b < scheme_.bodies().size(); ++b)
     {
-        if (!setup_.bodies[b].measure_force)
+        if (!scheme_.bodies()[b].measure_force)
             continue;
         const bodies::BodyLoad<Dim> load = b < loads.size() ? loads[b] : bodies::BodyLoad<Dim>{};
         const Vec<Dim> f = load.force();
@@ -310,15 +310,24 @@ void RunOutputs<Dim>::measure(Real t, Real dt, const linsolve::SolverReport& sol
 
 template <int Dim> void RunOutputs<Dim>::update_gauge_beds()
 {
-    std::vector<std::uint8_t> removed;
-    for (const auto& b : setup_.bodies)
-        removed.push_back(b.removed ? 1 : 0);
-    if (gauge_bed_.size() == config_.gauges.size() && removed == gauge_bed_removed_)
+    // The bed is found again whenever a wall is removed or a moving wall's pose has changed: a
+    // gauge over a girder that has fallen onto the bed reads its level above the girder.
+    std::vector<Real> walls;
+    for (const auto& b : scheme_.bodies())
+    {
+        walls.push_back(b.removed ? 1 : 0);
+        if (!b.moves())
+            continue;
+        walls.insert(walls.end(), b.displacement.data(), b.displacement.data() + Dim);
+        walls.insert(walls.end(), b.rotation.data(), b.rotation.data() + Dim * Dim);
+    }
+    if (gauge_bed_.size() == config_.gauges.size() && walls == gauge_bed_walls_)
         return;
     gauge_bed_.clear();
     for (const auto& g : config_.gauges)
-        gauge_bed_.push_back(bed_elevation<Dim>(setup_, config_, g.x, g.y, 1e-9 * config_.spacing));
-    gauge_bed_removed_ = std::move(removed);
+        gauge_bed_.push_back(bed_elevation<Dim>(setup_, scheme_.bodies(), config_, g.x, g.y,
+                                                1e-9 * config_.spacing));
+    gauge_bed_walls_ = std::move(walls);
 }
 
 template <int Dim> Real RunOutputs<Dim>::depth_arrival_time(std::size_t g) const
@@ -329,7 +338,7 @@ template <int Dim> Real RunOutputs<Dim>::depth_arrival_time(std::size_t g) const
 template <int Dim> std::size_t RunOutputs<Dim>::measured_bodies() const
 {
     std::size_t n = 0;
-    for (const auto& b : setup_.bodies)
+    for (const auto& b : scheme_.bodies())
         n += b.measure_force ? 1 : 0;
     return n;
 }
@@ -343,7 +352,7 @@ template <int Dim> void RunOutputs<Dim>::write_forces()
     const std::string lp = fmt::format("lp{:g}", config_.filter_cutoff_hz);
     std::vector<std::string> header{"time_s"};
     std::vector<std::string> bodies;
-    for (const auto& b : setup_.bodies)
+    for (const auto& b : scheme_.bodies())
         if (b.measure_force)
             bodies.push_back(b.name);
     if (bodies.empty())

@@ -89,7 +89,8 @@ private:
     std::vector<Real> front_arrival_; ///< s from start_time, the front reaching each gauge's x
     std::vector<measure::DepthArrival> depth_arrival_; ///< each gauge's arrival by depth
     std::vector<Real> gauge_bed_;                      ///< m, the bed under each gauge
-    std::vector<std::uint8_t> gauge_bed_removed_;      ///< the walls' removal when it was found
+    /// The walls' removal flags and moving walls' poses when gauge_bed_ was found.
+    std::vector<Real> gauge_bed_walls_;
     Real previous_front_ = nan_value, previous_time_ = 0, final_front_ = nan_value;
     std::vector<double> force_times_;
     std::vector<std::vector<double>> force_values_;

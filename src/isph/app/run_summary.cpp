@@ -106,9 +106,9 @@ void write_summary(const io::CaseConfig& config, const RunParts<Dim>& run, const
     const Real speed = (!std::isnan(arrival_0) && arrival_0 > 0)
                            ? (config.gauges[0].x - run.setup.front_origin_x) / arrival_0
                            : nan_value;
-    for (std::size_t b = 0; b < run.setup.bodies.size(); ++b)
+    for (std::size_t b = 0; b < run.scheme.bodies().size(); ++b)
     {
-        const auto& name = run.setup.bodies[b].name;
+        const auto& name = run.scheme.bodies()[b].name;
         if (!peaks.contains(name))
             continue;
         Vec<Dim> lo, hi;

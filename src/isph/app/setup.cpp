@@ -391,7 +391,6 @@ template <int Dim> void build_free_bodies(const io::CaseConfig& config, Setup<Di
         body.mass += wall.added_mass;
         body.inertia += wall.added_inertia;
         wall.free_index = world->add_body(body);
-        wall.rigid_state.centre_of_mass = body.centre_of_mass;
         wall.rotating = true;
         wall.rotation_centre = m.centroid;
         for (const auto& sp : spec.supports)
@@ -736,25 +735,29 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config)
 }
 
 template <int Dim>
-Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x, Real y, Real tol)
+Real bed_elevation(const Setup<Dim>& setup, const std::vector<bodies::WallBody<Dim>>& bodies,
+                   const io::CaseConfig& config, Real x, Real y, Real tol)
 {
-    // How deep a point lies in the deepest solid (<= 0: on the fluid side of every wall).
+    // How deep a point lies in the deepest solid (<= 0: on the fluid side of every wall). A
+    // shape is held at its set-up pose, so a moved wall is asked at the set-up point that is now
+    // at p (a rigid motion keeps the distance).
     const auto depth = [&](const Vec<Dim>& p)
     {
         Real deepest = -std::numeric_limits<Real>::infinity();
         for (std::size_t w = 0; w < setup.wall_shapes.size(); ++w)
         {
-            if (setup.bodies[w].removed)
+            if (bodies[w].removed)
                 continue;
-            const Real sd = setup.wall_shapes[w]->closest(p).signed_distance;
+            const Vec<Dim> q = bodies[w].to_setup(p);
+            const Real sd = setup.wall_shapes[w]->closest(q).signed_distance;
             if (setup.wall_fluid_inside[w])
             {
                 Vec<Dim> lo, hi;
                 setup.wall_shapes[w]->bounds(lo, hi);
                 if (!config.walls[w].open_top)
                     deepest = std::max(deepest, sd);
-                else if (p[Dim - 1] <= hi[Dim - 1]) // above it: its fluid side
-                    deepest = std::max(deepest, std::min(sd, hi[Dim - 1] - p[Dim - 1]));
+                else if (q[Dim - 1] <= hi[Dim - 1]) // above it: its fluid side
+                    deepest = std::max(deepest, std::min(sd, hi[Dim - 1] - q[Dim - 1]));
             }
             else
                 deepest = std::max(deepest, -sd);
@@ -849,8 +852,10 @@ WallPenetration count_particles_inside_walls(const Setup<Dim>& setup,
 
 template Setup<2> build_setup<2>(const io::CaseConfig&);
 template Setup<3> build_setup<3>(const io::CaseConfig&);
-template Real bed_elevation<2>(const Setup<2>&, const io::CaseConfig&, Real, Real, Real);
-template Real bed_elevation<3>(const Setup<3>&, const io::CaseConfig&, Real, Real, Real);
+template Real bed_elevation<2>(const Setup<2>&, const std::vector<bodies::WallBody<2>>&,
+                               const io::CaseConfig&, Real, Real, Real);
+template Real bed_elevation<3>(const Setup<3>&, const std::vector<bodies::WallBody<3>>&,
+                               const io::CaseConfig&, Real, Real, Real);
 template WallPenetration count_particles_inside_walls<2>(const Setup<2>&,
                                                          const std::vector<bodies::WallBody<2>>&,
                                                          const particles::ParticleSet<2>&, Real);

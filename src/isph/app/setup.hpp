@@ -29,7 +29,9 @@ template <int Dim> struct Setup
     particles::ParticleSet<Dim> ps;
     std::vector<std::unique_ptr<geometry::Shape<Dim>>> wall_shapes; ///< one per [[wall]]
     std::vector<bool> wall_fluid_inside;                            ///< container?
-    std::vector<bodies::WallBody<Dim>> bodies;                      ///< one per [[wall]]
+    /// One per [[wall]], as set up. A run moves them into its scheme, from then on their only
+    /// owner (IsphScheme::bodies()); this vector is then empty.
+    std::vector<bodies::WallBody<Dim>> bodies;
     Vec<Dim> domain_lo = Vec<Dim>::Zero();
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
     Real front_origin_x = 0;               ///< m
@@ -53,10 +55,12 @@ template <int Dim> Setup<Dim> build_setup(const io::CaseConfig& config);
 
 /// Bed elevation under a gauge: where the vertical line through x (3D: and y), followed up
 /// from domain_lo, first enters the fluid side of every wall not removed (above an open-top
-/// container counts as its fluid side), from the walls' exact shapes; NaN when the line is
-/// solid up to domain_hi. Exact at horizontal faces, within `tol` (> 0) at slanted ones.
+/// container counts as its fluid side), from the walls' exact shapes at the pose `bodies` (the
+/// scheme's) give them now; NaN when the line is solid up to domain_hi. Exact at horizontal
+/// faces, within `tol` (> 0) at slanted ones.
 template <int Dim>
-Real bed_elevation(const Setup<Dim>& setup, const io::CaseConfig& config, Real x, Real y, Real tol);
+Real bed_elevation(const Setup<Dim>& setup, const std::vector<bodies::WallBody<Dim>>& bodies,
+                   const io::CaseConfig& config, Real x, Real y, Real tol);
 
 /// Fluid particles on the solid side of the walls' surfaces.
 struct WallPenetration

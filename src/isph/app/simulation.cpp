@@ -93,7 +93,7 @@ public:
         : config_(config), options_(options),
           out_(options.out_dir.empty() ? "out/" + config.name : options.out_dir),
           setup_(build_setup<Dim>(config)),
-          scheme_(parameters_of<Dim>(config, setup_), setup_.bodies),
+          scheme_(parameters_of<Dim>(config, setup_), std::move(setup_.bodies)),
           outputs_(config_, setup_, scheme_, out_), checks_(config_, setup_),
           checkpointer_(config_, out_), progress_(config_, options.quiet)
     {
@@ -235,7 +235,7 @@ private:
     /// One step of the scheme (docs/theory.md, "One time step"), from a saved last good state.
     scheme::StepReport<Dim> advance(Real dt)
     {
-        last_good_.save(setup_.ps, clock_, stats_, scheme_.bodies());
+        last_good_.save(setup_.ps, clock_, stats_, scheme_);
         scheme::StepReport<Dim> report;
         try
         {
@@ -247,8 +247,6 @@ private:
         }
         clock_.t += dt;
         ++clock_.steps;
-        for (std::size_t b = 0; b < setup_.bodies.size(); ++b)
-            setup_.bodies[b].removed = scheme_.bodies()[b].removed;
         clock_.max_speed = report.max_speed;
         // A solve accepted on the residual's rounding floor (docs/linsolve.md) is said once and
         // counted in summary.json.
@@ -391,9 +389,9 @@ private:
         {
             if (last_good_.valid)
             {
-                last_good_.swap_with(setup_.ps, clock_, stats_, scheme_.bodies());
+                last_good_.swap_with(setup_.ps, clock_, stats_, scheme_);
                 checkpointer_.write(parts(), false);
-                last_good_.swap_with(setup_.ps, clock_, stats_, scheme_.bodies());
+                last_good_.swap_with(setup_.ps, clock_, stats_, scheme_);
                 kept += fmt::format("; checkpoint of the last good step {} (t = {:.6g} s): "
                                     "--restart {}/checkpoints/latest",
                                     last_good_.steps, last_good_.t, out_);

@@ -37,8 +37,6 @@ template <int Dim> struct WallBody
     /// >= 0: a free body, moved by the fluid's load, gravity and its supports; its index in the
     /// scheme's bodies::RigidWorld.
     int free_index = -1;
-    /// A free body's state in the rigid world after its last update (checkpoints hold it).
-    RigidState rigid_state;
     /// kg (2D: kg/m) and kg m^2: a free body's added-mass stabilisation (docs/theory.md, "Free
     /// bodies"): the rigid world integrates it with mass m + added_mass and inertia I +
     /// added_inertia, and the load gains added_mass (a^n - g) and added_inertia alpha^n, so that

@@ -247,6 +247,20 @@ public:
     }
     bodies::RigidWorld* rigid_world() { return rigid_world_.get(); }
     const bodies::RigidWorld* rigid_world() const { return rigid_world_.get(); }
+    /// Everything of the bodies that a step changes: each wall body (pose, kinematics, removal,
+    /// surface elements), and the rigid world's state and broken supports of each free body.
+    /// The scheme is the only owner of body state; this is its copy for a roll-back.
+    struct BodyState
+    {
+        std::vector<bodies::WallBody<Dim>> bodies;
+        std::vector<bodies::RigidState> rigid; ///< per free body (free_index order)
+        std::vector<std::vector<bool>> broken; ///< per free body, per support
+    };
+    /// Copies the bodies' state into `to` (its buffers keep their capacity: no allocation once
+    /// sized).
+    void save_body_state(BodyState& to) const;
+    /// Sets the bodies' state to a saved one (the wall particles are the caller's).
+    void restore_body_state(const BodyState& from);
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
     /// this step depends on nothing the scheme keeps between steps). Always true without AMG
     /// reuse.

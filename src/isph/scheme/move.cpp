@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace isph::scheme
 {
@@ -179,7 +180,6 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
             if (body.free_index < 0)
                 continue;
             const bodies::RigidState state = rigid_world_->state(body.free_index);
-            body.rigid_state = state;
             const Vec<Dim> v = from3<Dim>(state.velocity);
             body.acceleration = (v - body.velocity) / dt;
             body.velocity = v;
@@ -207,6 +207,35 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
     }
     if (any)
         carry_walls(ps, bodies_);
+}
+
+template <int Dim> void IsphScheme<Dim>::save_body_state(BodyState& to) const
+{
+    to.bodies = bodies_;
+    const int n = rigid_world_ ? rigid_world_->body_count() : 0;
+    to.rigid.resize(us(n));
+    to.broken.resize(us(n));
+    for (int b = 0; b < n; ++b)
+    {
+        to.rigid[us(b)] = rigid_world_->state(b);
+        const auto& supports = rigid_world_->supports(b);
+        to.broken[us(b)].resize(supports.size());
+        for (std::size_t k = 0; k < supports.size(); ++k)
+            to.broken[us(b)][k] = supports[k].broken;
+    }
+}
+
+template <int Dim> void IsphScheme<Dim>::restore_body_state(const BodyState& from)
+{
+    if (from.bodies.size() != bodies_.size() ||
+        from.rigid.size() != us(rigid_world_ ? rigid_world_->body_count() : 0))
+        throw std::invalid_argument("IsphScheme::restore_body_state: a state of other bodies");
+    bodies_ = from.bodies;
+    for (std::size_t b = 0; b < from.rigid.size(); ++b)
+    {
+        rigid_world_->set_state(static_cast<int>(b), from.rigid[b]);
+        rigid_world_->set_broken(static_cast<int>(b), from.broken[b]);
+    }
 }
 
 template <int Dim>
@@ -249,11 +278,15 @@ template void IsphScheme<2>::move_particles(particles::ParticleSet<2>&, Real);
 template void IsphScheme<2>::set_body_kinematics(Real, Real);
 template void IsphScheme<2>::update_bodies(particles::ParticleSet<2>&, Real, Real);
 template void IsphScheme<2>::place_bodies(particles::ParticleSet<2>&, Real, bool);
+template void IsphScheme<2>::save_body_state(BodyState&) const;
+template void IsphScheme<2>::restore_body_state(const BodyState&);
 template Index IsphScheme<2>::remove_escaped(particles::ParticleSet<2>&);
 template void IsphScheme<3>::move_particles(particles::ParticleSet<3>&, Real);
 template void IsphScheme<3>::set_body_kinematics(Real, Real);
 template void IsphScheme<3>::update_bodies(particles::ParticleSet<3>&, Real, Real);
 template void IsphScheme<3>::place_bodies(particles::ParticleSet<3>&, Real, bool);
+template void IsphScheme<3>::save_body_state(BodyState&) const;
+template void IsphScheme<3>::restore_body_state(const BodyState&);
 template Index IsphScheme<3>::remove_escaped(particles::ParticleSet<3>&);
 
 } // namespace isph::scheme

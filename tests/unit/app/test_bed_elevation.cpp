@@ -1,7 +1,7 @@
 // app::bed_elevation, the bed under a gauge (the lowest point of its vertical line on the fluid
 // side of every wall): a tank's floor, a step standing on it, a girder above it, a slanted ramp,
-// a gate before and after its removal, and a 3D open-top flume whose obstacle spans only part
-// of the width.
+// a gate before and after its removal, a girder moved and turned onto the floor, and a 3D
+// open-top flume whose obstacle spans only part of the width.
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 
@@ -60,18 +60,37 @@ TEST(BedElevation, FloorStepRampAndGate)
     auto setup = app::build_setup<2>(config);
     // Horizontal faces are reached in one step from below: exact but for the rounding of
     // z_lo + (0 - z_lo).
-    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.6, 0, tol), 0.0, 1e-15);
-    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.9, 0, tol), 0.05, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.6, 0, tol), 0.0, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.9, 0, tol), 0.05, 1e-15);
     // An obstacle clear of the floor (a girder) leaves the floor as the bed.
-    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.65, 0, tol), 0.0, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.65, 0, tol), 0.0, 1e-15);
     // The ramp's top face z = 0.25 (x - 1.1): steps of the distance to a 14-degree face close
     // the gap geometrically, to within tol / cos(14 deg).
-    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 1.3, 0, tol), 0.05, 1e-11);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 1.3, 0, tol), 0.05, 1e-11);
     // The gate fills its line up to the closed tank's lid, and the line runs in the tank's solid
     // above it: no bed; once the gate is removed, the floor.
-    EXPECT_TRUE(std::isnan(app::bed_elevation<2>(setup, config, 0.41, 0, tol)));
+    EXPECT_TRUE(std::isnan(app::bed_elevation<2>(setup, setup.bodies, config, 0.41, 0, tol)));
     setup.bodies[3].removed = true;
-    EXPECT_NEAR(app::bed_elevation<2>(setup, config, 0.41, 0, tol), 0.0, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.41, 0, tol), 0.0, 1e-15);
+}
+
+TEST(BedElevation, FollowsAMovedAndTurnedWall)
+{
+    const auto config = io::parse_case_string(flume_2d, "bed.toml");
+    auto setup = app::build_setup<2>(config);
+    auto& girder = setup.bodies[4];
+    // Lowered by 0.2 m onto the floor: the bed under it is its top face.
+    girder.displacement = Vec<2>(0, -0.2);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.65, 0, tol), 0.05, 1e-15);
+    // Turned a quarter about its centre (0.65, 0.225) and lowered by 0.175 m: it stands on the
+    // floor 0.05 m wide and 0.1 m high, over x in [0.625, 0.675]. cos(pi/2) rounds to 6e-17,
+    // far below the 1e-15 asked.
+    girder.rotating = true;
+    girder.rotation_centre = Vec<2>(0.65, 0.225);
+    girder.rotation << 0, -1, 1, 0;
+    girder.displacement = Vec<2>(0, -0.175);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.65, 0, tol), 0.1, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<2>(setup, setup.bodies, config, 0.69, 0, tol), 0.0, 1e-15);
 }
 
 TEST(BedElevation, ThreeDimensionsTakeTheGaugesY)
@@ -99,8 +118,8 @@ side = "outside"
 )";
     const auto config = io::parse_case_string(flume_3d, "bed3d.toml");
     const auto setup = app::build_setup<3>(config);
-    EXPECT_NEAR(app::bed_elevation<3>(setup, config, 0.6, 0.05, tol), 0.08, 1e-15);
-    EXPECT_NEAR(app::bed_elevation<3>(setup, config, 0.6, 0.15, tol), 0.0, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<3>(setup, setup.bodies, config, 0.6, 0.05, tol), 0.08, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<3>(setup, setup.bodies, config, 0.6, 0.15, tol), 0.0, 1e-15);
     // Beside the open-top flume (in the domain's margin) the line leaves its solid at its top.
-    EXPECT_NEAR(app::bed_elevation<3>(setup, config, 1.05, 0.1, tol), 0.3, 1e-15);
+    EXPECT_NEAR(app::bed_elevation<3>(setup, setup.bodies, config, 1.05, 0.1, tol), 0.3, 1e-15);
 }
