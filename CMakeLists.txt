@@ -44,6 +44,8 @@ add_custom_target(isph_git_describe ALL
 
 file(GLOB_RECURSE ISPH_LIB_SOURCES CONFIGURE_DEPENDS src/isph/*.cpp)
 list(FILTER ISPH_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
+# The PETSc backend's entry points are linked per binary (below): a stub or the backend.
+list(FILTER ISPH_LIB_SOURCES EXCLUDE REGEX ".*/linsolve/petsc_(backend|stub)\\.cpp$")
 add_library(isph_lib STATIC ${ISPH_LIB_SOURCES} ${ISPH_GIT_DESCRIBE_CPP})
 add_dependencies(isph_lib isph_git_describe)
 target_include_directories(isph_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
@@ -56,13 +58,41 @@ target_compile_definitions(isph_lib PUBLIC
   ISPH_VERSION="${PROJECT_VERSION}"
   ISPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}" ISPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
 
+# `isph` and the tests carry the PETSc backend's stub (build::petsc_backend() is false): the
+# default binary needs no MPI. An OBJECT library, so its definitions precede isph_lib's uses.
+add_library(isph_petsc_stub OBJECT src/isph/linsolve/petsc_stub.cpp)
+target_link_libraries(isph_petsc_stub PUBLIC isph_lib)
+
 add_executable(isph src/isph/app/main.cpp)
-target_link_libraries(isph PRIVATE isph_lib)
+target_link_libraries(isph PRIVATE isph_petsc_stub isph_lib)
+
+# isph_petsc: the same program with the PETSc pressure backend (ppe.backend = "petsc", KSP with
+# hypre's BoomerAMG; docs/cluster.md), built when Debian's petsc-dev (PETSc 3.18 with hypre) is
+# installed. AUTO: if found; ON: required; OFF: never. Not with the sanitizers (OpenMPI's own
+# allocations are reported as leaks).
+set(ISPH_PETSC AUTO CACHE STRING "Build isph_petsc with the PETSc pressure backend: AUTO, ON or OFF")
+set(ISPH_PETSC_BUILT OFF)
+if(NOT ISPH_PETSC STREQUAL "OFF" AND NOT ISPH_SANITIZE)
+  pkg_check_modules(PETSC IMPORTED_TARGET PETSc)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(PETSC_FOUND AND MPI_CXX_FOUND)
+    add_library(isph_petsc_backend OBJECT src/isph/linsolve/petsc_backend.cpp)
+    target_link_libraries(isph_petsc_backend PUBLIC isph_lib PkgConfig::PETSC MPI::MPI_CXX)
+    add_executable(isph_petsc src/isph/app/main.cpp)
+    target_link_libraries(isph_petsc PRIVATE isph_petsc_backend isph_lib)
+    set(ISPH_PETSC_BUILT ON)
+  elseif(ISPH_PETSC STREQUAL "ON")
+    message(FATAL_ERROR "ISPH_PETSC=ON: PETSc (pkg-config PETSc) or MPI not found; install "
+                        "Debian's petsc-dev")
+  endif()
+elseif(ISPH_PETSC STREQUAL "ON")
+  message(FATAL_ERROR "ISPH_PETSC=ON cannot be combined with ISPH_SANITIZE=ON")
+endif()
 
 # tools/case_format_doc: writes the key tables of docs/case-format.md from the case schema
 # (the unit test CaseSchema.DocumentedTablesMatchTheSchema fails when they are out of date).
 add_executable(isph_case_format_doc tools/case_format_doc.cpp)
-target_link_libraries(isph_case_format_doc PRIVATE isph_lib)
+target_link_libraries(isph_case_format_doc PRIVATE isph_petsc_stub isph_lib)
 
 if(ISPH_TESTS)
   enable_testing()
@@ -73,7 +103,7 @@ endif()
 # --ppe-solvers). Not built by default (`cmake --build build --target ppe_solvers`); the ViennaCL
 # and hypre candidates are compiled in when their Debian packages are installed.
 add_executable(ppe_solvers EXCLUDE_FROM_ALL bench/ppe_solvers.cpp)
-target_link_libraries(ppe_solvers PRIVATE isph_lib)
+target_link_libraries(ppe_solvers PRIVATE isph_petsc_stub isph_lib)
 if(EXISTS /usr/include/viennacl/linalg/amg.hpp)
   target_compile_definitions(ppe_solvers PRIVATE ISPH_BENCH_VIENNACL)
   target_compile_options(ppe_solvers PRIVATE -Wno-unused-parameter -Wno-unused-local-typedefs -Wno-pedantic)

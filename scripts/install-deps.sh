@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Install the Debian packages isph needs (only the missing ones). Idempotent.
+#   --petsc  also PETSc with hypre (petsc-dev, with OpenMPI), for isph_petsc and its tests
+#            (docs/cluster.md); scripts/test.sh passes it, the main job does not need it.
 set -euo pipefail
 packages=(
   build-essential cmake git pkg-config clang-format
@@ -12,6 +14,9 @@ packages=(
   # own AMG (src/isph/linsolve/amg.hpp says why) and builds without them.
   libviennacl-dev libhypre-dev
 )
+if [ "${1:-}" = "--petsc" ]; then
+  packages+=(petsc-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

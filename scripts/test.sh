@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Build isph and pass all its tests: the Release build runs every test (unit, physics,
-# regression); a second build with AddressSanitizer + UndefinedBehaviorSanitizer runs the unit,
-# regression and (all but the longest) physics tests. Installs missing Debian packages
-# first. Idempotent.
+# regression, and the PETSc backend's: isph_petsc is built beside isph when petsc-dev is
+# installed, which this script does); a second build with AddressSanitizer +
+# UndefinedBehaviorSanitizer runs the unit, regression and (all but the longest) physics tests.
+# Installs missing Debian packages first. Idempotent.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/scripts/install-deps.sh"
+bash "$root/scripts/install-deps.sh" --petsc
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
 # Idle OpenMP threads spin briefly, then sleep, unless the user chose (scripts/omp-env.sh).
 source "$root/scripts/omp-env.sh"

@@ -37,6 +37,7 @@ box = { min = [3.0, 0.1], max = [3.2, 0.3] }\
 side = "outside"'
 expect too_large       "particles.spacing': the case needs about" 's/^spacing = 0.01/spacing = 0.00005/'
 expect wall_layers     "wall_layers.toml:31: key 'boundary.wall_layers': boundary.wall_layers = 1 does not fill the kernel support" 's/^wall_layers = 3/wall_layers = 1/'
+expect petsc_missing   "petsc_missing.toml:25: key 'ppe.backend': value \"petsc\" is not available in this binary" 's/^relaxation = \(.*\)/relaxation = \1\nbackend = "petsc"/'
 expect probe_in_solid  "probe_in_solid.toml:47: key 'probe\[0\].position': probe 'P_bottom' at (-0.01, 0.05) lies 0.01 m inside the solid of wall 'tank'" 's/^position = \[0.0, 0.05\]/position = [-0.01, 0.05]/'
 expect thin_wall       "key 'wall\[1\]': obstacle 'plate' is about 0.00[0-9]* m thick, thinner than the particle spacing dp = 0.01 m" '$a\
 \

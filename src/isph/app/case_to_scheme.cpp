@@ -11,6 +11,17 @@ template <int Dim> Vec<Dim> gravity_of(const io::CaseConfig& c)
     return g;
 }
 
+linsolve::PetscSettings petsc_settings(const io::CaseConfig& c)
+{
+    linsolve::PetscSettings s;
+    s.ksp = c.petsc_ksp;
+    s.pc = c.petsc_pc;
+    s.options = c.petsc_options;
+    s.tolerance = c.tolerance;
+    s.max_iterations = c.max_iterations;
+    return s;
+}
+
 template <int Dim>
 scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup<Dim>& s)
 {

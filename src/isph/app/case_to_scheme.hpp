@@ -4,6 +4,7 @@
 
 #include "isph/app/setup.hpp"
 #include "isph/io/case_config.hpp"
+#include "isph/linsolve/petsc_solver.hpp"
 #include "isph/scheme/isph_scheme.hpp"
 #include "isph/scheme/time_step.hpp"
 
@@ -16,6 +17,9 @@ template <int Dim> Vec<Dim> gravity_of(const io::CaseConfig& c);
 /// Every SchemeParameters field from its case key; the domain from the set-up.
 template <int Dim>
 scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup<Dim>& s);
+
+/// The settings of the PETSc pressure backend (ppe.backend = "petsc").
+linsolve::PetscSettings petsc_settings(const io::CaseConfig& c);
 
 /// The [time] settings of a case.
 scheme::TimeStepControl time_step_control(const io::CaseConfig& c);

@@ -24,7 +24,8 @@ int main(int argc, char** argv)
                  "walls, for tsunami bores on bridge girders"};
     cli.require_subcommand(1);
     cli.set_version_flag("--version",
-                         std::string(ISPH_VERSION) + " (" + build::git_describe() + ")");
+                         std::string(ISPH_VERSION) + " (" + build::git_describe() + ")" +
+                             (build::petsc_backend() ? ", with " + build::petsc_version() : ""));
 
     std::string case_file, out_dir;
     std::vector<std::string> overrides;

@@ -199,6 +199,8 @@ void write_summary(const io::CaseConfig& config, const RunParts<Dim>& run, const
         malloc_environment["GLIBC_TUNABLES"] = value;
     j["build"] = {{"version", ISPH_VERSION},
                   {"git", build::git_describe()},
+                  {"petsc", build::petsc_backend() ? nlohmann::json(build::petsc_version())
+                                                   : nlohmann::json(nullptr)},
                   {"build_type", ISPH_BUILD_TYPE},
                   {"compiler", ISPH_COMPILER},
                   {"threads", omp_get_max_threads()},

@@ -99,6 +99,9 @@ public:
     {
         if (setup_.rigid_world)
             scheme_.set_rigid_world(std::move(setup_.rigid_world), setup_.rigid_substeps);
+        if (config.ppe_backend == "petsc")
+            scheme_.set_pressure_solver(
+                linsolve::make_petsc_pressure_solver(petsc_settings(config)));
         if (!options.skip_memory_check)
             check_memory_fits(config, estimate_from_setup<Dim>(config, setup_));
         auto& ps = setup_.ps;

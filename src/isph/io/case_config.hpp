@@ -212,6 +212,11 @@ struct CaseConfig
     /// amg: a kept hierarchy is rebuilt after a solve that took more than this many iterations
     /// above the solve that built it
     int amg_reuse_slack = 4;
+    /// "builtin" | "petsc": who solves the PPE (petsc: only in isph_petsc, docs/cluster.md)
+    std::string ppe_backend = "builtin";
+    std::string petsc_ksp = "bcgs"; ///< PETSc KSPType of the petsc backend
+    std::string petsc_pc = "hypre"; ///< PETSc PCType of the petsc backend
+    std::string petsc_options;      ///< PETSc options passed through ("-ksp_monitor ...")
     /// "single" | "double": stored precision of the PPE matrix values (sums stay double).
     std::string matrix_precision = "single";
     std::string pressure_gradient =

@@ -8,6 +8,7 @@
 #include "isph/io/case_file.hpp"
 #include "isph/io/case_schema.hpp"
 
+#include "isph/core/build_info.hpp"
 #include "isph/core/error.hpp"
 #include "isph/geometry/mesh.hpp"
 #include "isph/geometry/shape.hpp"
@@ -454,6 +455,8 @@ std::string missing_hint(const schema::Key& k, int dims, const Range& range, std
         return "one of " + quoted_choices(k.choices);
     case schema::Type::name:
         return "a string of letters, digits, '_' and '-'";
+    case schema::Type::text:
+        return "a string";
     case schema::Type::point:
         return "an array of " + point_what(dims);
     case schema::Type::shape:
@@ -528,6 +531,8 @@ Value read_value(const Table& t, const schema::Key& k, const Range& range, std::
         }
         return v;
     }
+    case schema::Type::text:
+        return to_string(r, *n, full);
     case schema::Type::name:
     {
         std::string v = to_string(r, *n, full);
@@ -1210,8 +1215,13 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
     const Table pp = section(r, root, "ppe");
     for (const char* k :
          {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
-          "preconditioner", "amg_reuse_steps", "amg_reuse_slack", "matrix_precision"})
+          "preconditioner", "amg_reuse_steps", "amg_reuse_slack", "matrix_precision", "backend"})
         read(pp, c, k);
+    if (c.ppe_backend == "petsc" && !build::petsc_backend())
+        r.fail(pp.get("backend"), pp.key("backend"),
+               "value \"petsc\" is not available in this binary: it is built without the PETSc "
+               "backend; run isph_petsc (built when Debian's petsc-dev is installed, "
+               "docs/cluster.md), or use \"builtin\"");
     read_rest(pp, c);
 
     // [collision], [shifting]
@@ -1899,6 +1909,11 @@ std::string restart_case_toml(const CaseConfig& config)
     // The AMG hierarchy's reuse changes the pressure only within the solver's tolerance.
     c.amg_reuse_steps = CaseConfig{}.amg_reuse_steps;
     c.amg_reuse_slack = CaseConfig{}.amg_reuse_slack;
+    // So does the solver's backend (a run may continue on a cluster with PETSc).
+    c.ppe_backend = CaseConfig{}.ppe_backend;
+    c.petsc_ksp = CaseConfig{}.petsc_ksp;
+    c.petsc_pc = CaseConfig{}.petsc_pc;
+    c.petsc_options = CaseConfig{}.petsc_options;
     c.max_speed = 0;
     c.max_density_ratio = 0;
     c.file.clear();

@@ -469,6 +469,52 @@ std::vector<Key> make_keys()
                 "rebuilds at the first extra iteration, a large value leaves it to "
                 "`amg_reuse_steps`. Changes the pressure only within `tolerance`; may change on "
                 "a restart"},
+        // The backend keys are written only where they differ from their defaults: the hash of
+        // a case that does not use them does not depend on them.
+        {.table = "ppe",
+         .key = "backend",
+         .type = Type::choice,
+         .def = def("builtin"),
+         .choices = {"builtin", "petsc"},
+         .bind = bind<&C::ppe_backend>(),
+         .resolved = R::unless_default,
+         .written_last = true,
+         .doc = "who solves the PPE: `\"builtin\"`, isph's own Krylov solvers and AMG "
+                "(`solver`, `preconditioner`); `\"petsc\"`, a PETSc KSP (`petsc_ksp`, "
+                "`petsc_pc`, `petsc_options`) to `tolerance` within `max_iterations`, only in "
+                "`isph_petsc` (docs/cluster.md). Changes the pressure only within `tolerance`; "
+                "may change on a restart"},
+        {.table = "ppe",
+         .key = "petsc_ksp",
+         .type = Type::choice,
+         .def = def("bcgs"),
+         .choices = {"bcgs", "bcgsl", "gmres", "fgmres"},
+         .bind = bind<&C::petsc_ksp>(),
+         .resolved = R::unless_default,
+         .written_last = true,
+         .doc = "with `backend = \"petsc\"`: the Krylov method (PETSc's KSPType; the PPE matrix "
+                "is not symmetric), right-preconditioned, stopped on the true residual"},
+        {.table = "ppe",
+         .key = "petsc_pc",
+         .type = Type::choice,
+         .def = def("hypre"),
+         .choices = {"hypre", "gamg", "jacobi", "ilu", "none"},
+         .bind = bind<&C::petsc_pc>(),
+         .resolved = R::unless_default,
+         .written_last = true,
+         .doc = "with `backend = \"petsc\"`: the preconditioner (PETSc's PCType); `\"hypre\"` is "
+                "hypre's BoomerAMG with HMIS coarsening, ext+i interpolation (at most 4 a row), "
+                "one aggressive level and strength 0.25 unless `petsc_options` say otherwise"},
+        {.table = "ppe",
+         .key = "petsc_options",
+         .type = Type::text,
+         .def = def(""),
+         .bind = bind<&C::petsc_options>(),
+         .resolved = R::unless_default,
+         .written_last = true,
+         .doc = "with `backend = \"petsc\"`: PETSc options passed through, e.g. `\"-ksp_monitor "
+                "-pc_hypre_boomeramg_strong_threshold 0.5\"` (they override the defaults above; "
+                "PETSC_OPTIONS in the environment is read too)"},
         // Written unless "double": a case that does not set it hashes as "double".
         {.table = "ppe",
          .key = "matrix_precision",
@@ -1309,6 +1355,7 @@ std::string doc_type(const Key& k)
         return "bool";
     case Type::choice:
     case Type::name:
+    case Type::text:
         return "string";
     case Type::point:
         return "array of `dimensions` floats";
@@ -1362,6 +1409,9 @@ std::string doc_range(const Key& k)
         break;
     case Type::name:
         s = "`[A-Za-z0-9_-]+`";
+        break;
+    case Type::text:
+        s = "any";
         break;
     case Type::point:
         s = "any";

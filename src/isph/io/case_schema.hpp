@@ -58,6 +58,7 @@ enum class Type
     boolean,
     choice, ///< a string, one of `choices`
     name,   ///< a string of [A-Za-z0-9_-]+
+    text,   ///< any string
     point,  ///< an array of case.dimensions numbers
     shape,  ///< box / polygon / extrude, and a wall's motion_table: read and written by code
 };

@@ -164,7 +164,7 @@ TEST(CaseSchema, DefaultsLieInTheirRanges)
             {
                 EXPECT_TRUE(*i >= k.min && *i <= k.max) << name_of(k);
             }
-            if (const auto* s = std::get_if<std::string>(&v))
+            if (const auto* s = std::get_if<std::string>(&v); s && k.type == schema::Type::choice)
             {
                 EXPECT_NE(std::find(k.choices.begin(), k.choices.end(), *s), k.choices.end())
                     << name_of(k);
@@ -296,7 +296,10 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
                                        "probe[0].wall=tank",
                                        "measure.front_min_depth=0.1",
                                        "measure.front_origin_x=0",
-                                       "checks.max_speed=3"};
+                                       "checks.max_speed=3",
+                                       "ppe.petsc_ksp=gmres",
+                                       "ppe.petsc_pc=gamg",
+                                       "ppe.petsc_options=-ksp_view"};
     const CaseConfig c = isph::io::parse_case_string(minimal_3d, "min.toml", overrides);
     const std::string resolved = isph::io::resolved_case_toml(c);
     for (const auto& k : schema::keys())
@@ -304,12 +307,14 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
         if (k.table == "box" || k.table == "extrude" || k.key == "polygon" || k.key == "extrude" ||
             k.key.starts_with("mesh") || k.key == "dt" || k.key == "motion_velocity" ||
             k.key == "motion_table" || k.key == "motion_table_file" || k.table == "support" ||
+            k.key == "backend" ||
             (k.table == "wall" &&
              (k.key == "density" || k.key == "mass" || k.key == "added_mass" ||
               k.key == "friction" || k.key == "substeps" || k.key == "support")))
             continue; // the minimal case has boxes (no mesh), an adaptive step and a sinusoidal
                       // wall (the other laws' keys: PrescribedMotionKeysReadBack; a free wall's:
-                      // FreeBodyKeysReadBack)
+                      // FreeBodyKeysReadBack; ppe.backend's other value, "petsc", is refused by
+                      // a binary without the PETSc backend)
         EXPECT_NE(resolved.find("\n" + std::string(k.key) + " = "), std::string::npos)
             << name_of(k) << " missing in\n"
             << resolved;
