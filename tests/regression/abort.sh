@@ -65,27 +65,7 @@ done
 # and rigid state of that step, not of the failed one, and the run's totals (the correction
 # energy) of that step.
 free_file="$out/free.toml"
-cat "$case_file" - > "$free_file" <<'FREE'
-
-[[wall]]
-name = "block"
-box = { min = [0.3, 0.02], max = [0.4, 0.08] }
-side = "outside"
-motion = "free"
-density = 600.0
-
-[[wall.support]]
-name = "pad_up"
-min = [0.3, 0.0]
-max = [0.32, 0.02]
-friction = 0.3
-
-[[wall.support]]
-name = "pad_down"
-min = [0.38, 0.0]
-max = [0.4, 0.02]
-friction = 0.3
-FREE
+cat "$case_file" "$src/tests/regression/lib/free_block.toml" > "$free_file"
 free_common=(--quiet --set case.end_time=0.2 --set output.vtk_interval=0 --set ppe.amg_reuse_steps=1)
 fail_before=$fail
 "$isph" run "$free_file" --out "$out/free_aborted" "${free_common[@]}" --set checks.max_speed=2.5 \

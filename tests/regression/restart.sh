@@ -132,27 +132,7 @@ cmp -s "$out/gate_straight/bodies.csv" "$out/gate_restarted/bodies.csv" \
 #     break across the checkpoint at 0.1 s): its rigid state and lagged loads are in the
 #     checkpoint and the rigid world keeps no contact cache, so the restart is bit-identical.
 free_file="$out/free.toml"
-cat "$src/cases/dambreak_2d.toml" - > "$free_file" <<'FREE'
-
-[[wall]]
-name = "block"
-box = { min = [0.3, 0.02], max = [0.4, 0.08] }
-side = "outside"
-motion = "free"
-density = 600.0
-
-[[wall.support]]
-name = "pad_up"
-min = [0.3, 0.0]
-max = [0.32, 0.02]
-friction = 0.3
-
-[[wall.support]]
-name = "pad_down"
-min = [0.38, 0.0]
-max = [0.4, 0.02]
-friction = 0.3
-FREE
+cat "$src/cases/dambreak_2d.toml" "$src/tests/regression/lib/free_block.toml" > "$free_file"
 "$isph" run "$free_file" --out "$out/free_straight" "${common[@]}" || { echo "FAIL: free run"; fail=1; }
 free_first=$(ls "$out/free_straight/checkpoints" | grep '^checkpoint_' | head -1)
 cp -r "$out/free_straight" "$out/free_restarted"
