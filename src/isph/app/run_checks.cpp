@@ -178,7 +178,7 @@ void LastGood<Dim>::save(const particles::ParticleSet<Dim>& now, const RunClock&
     max_speed = clock.max_speed;
     steps = clock.steps;
     totals = stats;
-    scheme.save_body_state(bodies);
+    scheme.body_set().save(bodies);
     valid = true;
 }
 
@@ -192,8 +192,8 @@ void LastGood<Dim>::swap_with(particles::ParticleSet<Dim>& now, RunClock& clock,
     swap(clock.max_speed, max_speed);
     swap(clock.steps, steps);
     swap(stats, totals);
-    scheme.save_body_state(swap_buffer);
-    scheme.restore_body_state(bodies);
+    scheme.body_set().save(swap_buffer);
+    scheme.body_set().restore(bodies);
     swap(bodies, swap_buffer);
 }
 

@@ -71,7 +71,7 @@ template <int Dim> struct LastGood
     RunStatistics totals;
     /// The bodies' poses, kinematics, removal and free-body state, so that the last good step's
     /// checkpoint has its walls where its wall particles are.
-    typename scheme::IsphScheme<Dim>::BodyState bodies, swap_buffer;
+    typename bodies::BodySet<Dim>::State bodies, swap_buffer;
 
     void save(const particles::ParticleSet<Dim>& now, const RunClock& clock,
               const RunStatistics& stats, const scheme::IsphScheme<Dim>& scheme);

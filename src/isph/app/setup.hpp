@@ -29,8 +29,8 @@ template <int Dim> struct Setup
     particles::ParticleSet<Dim> ps;
     std::vector<std::unique_ptr<geometry::Shape<Dim>>> wall_shapes; ///< one per [[wall]]
     std::vector<bool> wall_fluid_inside;                            ///< container?
-    /// One per [[wall]], as set up. A run moves them into its scheme, from then on their only
-    /// owner (IsphScheme::bodies()); this vector is then empty.
+    /// One per [[wall]], as set up. A run moves them, with rigid_world, into its scheme's
+    /// bodies::BodySet, from then on their only owner; this vector is then empty.
     std::vector<bodies::WallBody<Dim>> bodies;
     Vec<Dim> domain_lo = Vec<Dim>::Zero();
     Vec<Dim> domain_hi = Vec<Dim>::Zero();
@@ -44,7 +44,7 @@ template <int Dim> struct Setup
     /// Lattice points of the fluid regions left out for lying on a wall's solid side or surface.
     long dropped_near_wall = 0;
     /// The free walls' rigid bodies, supports and bed (null without free walls), handed to the
-    /// scheme; rigid sub-steps per fluid step.
+    /// scheme with `bodies`; rigid sub-steps per fluid step.
     std::unique_ptr<bodies::RigidWorld> rigid_world;
     int rigid_substeps = 1;
 };

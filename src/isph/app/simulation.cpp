@@ -93,12 +93,12 @@ public:
         : config_(config), options_(options),
           out_(options.out_dir.empty() ? "out/" + config.name : options.out_dir),
           setup_(build_setup<Dim>(config)),
-          scheme_(parameters_of<Dim>(config, setup_), std::move(setup_.bodies)),
+          scheme_(parameters_of<Dim>(config, setup_),
+                  bodies::BodySet<Dim>(std::move(setup_.bodies), std::move(setup_.rigid_world),
+                                       setup_.rigid_substeps)),
           outputs_(config_, setup_, scheme_, out_), checks_(config_, setup_),
           checkpointer_(config_, out_), progress_(config_, options.quiet)
     {
-        if (setup_.rigid_world)
-            scheme_.set_rigid_world(std::move(setup_.rigid_world), setup_.rigid_substeps);
         if (config.ppe_backend == "petsc")
             scheme_.set_pressure_solver(
                 linsolve::make_petsc_pressure_solver(petsc_settings(config)));

@@ -60,8 +60,7 @@ template <int Dim> Real lattice_kernel_sum(const sph::Kernel<Dim>& kernel, Real 
 }
 
 template <int Dim>
-IsphScheme<Dim>::IsphScheme(const SchemeParameters<Dim>& parameters,
-                            std::vector<bodies::WallBody<Dim>> bodies)
+IsphScheme<Dim>::IsphScheme(const SchemeParameters<Dim>& parameters, bodies::BodySet<Dim> bodies)
     : parameters_(parameters), bodies_(std::move(bodies)), kernel_(parameters.kernel, parameters.h)
 {
     lattice_sum_ = scheme::lattice_kernel_sum<Dim>(kernel_, parameters_.dp);
@@ -305,7 +304,7 @@ StepReport<Dim> IsphScheme<Dim>::step_report(const particles::ParticleSet<Dim>& 
     return report;
 }
 
-template IsphScheme<2>::IsphScheme(const SchemeParameters<2>&, std::vector<bodies::WallBody<2>>);
+template IsphScheme<2>::IsphScheme(const SchemeParameters<2>&, bodies::BodySet<2>);
 template StepReport<2> IsphScheme<2>::step(particles::ParticleSet<2>&, Real, Real);
 template StepReport<2> IsphScheme<2>::step_report(const particles::ParticleSet<2>&,
                                                   const linsolve::SolverReport&, Index) const;
@@ -315,7 +314,7 @@ template void IsphScheme<2>::collect_fluid_wall_pairs(Index);
 template void IsphScheme<2>::compute_density(particles::ParticleSet<2>&);
 template void IsphScheme<2>::detect_free_surface(particles::ParticleSet<2>&);
 template Real lattice_kernel_sum<2>(const sph::Kernel<2>&, Real);
-template IsphScheme<3>::IsphScheme(const SchemeParameters<3>&, std::vector<bodies::WallBody<3>>);
+template IsphScheme<3>::IsphScheme(const SchemeParameters<3>&, bodies::BodySet<3>);
 template StepReport<3> IsphScheme<3>::step(particles::ParticleSet<3>&, Real, Real);
 template StepReport<3> IsphScheme<3>::step_report(const particles::ParticleSet<3>&,
                                                   const linsolve::SolverReport&, Index) const;

@@ -2,6 +2,7 @@
 // virtual-marker wall of the founding paper. step() reads like the paper's algorithm.
 #pragma once
 
+#include "isph/bodies/body_set.hpp"
 #include "isph/bodies/rigid_world.hpp"
 #include "isph/bodies/wall_body.hpp"
 #include "isph/linsolve/pressure_solver.hpp"
@@ -163,7 +164,8 @@ template <int Dim> struct StepReport
 template <int Dim> class IsphScheme
 {
 public:
-    IsphScheme(const SchemeParameters<Dim>& parameters, std::vector<bodies::WallBody<Dim>> bodies);
+    /// The scheme takes over the bodies (their only owner from then on).
+    IsphScheme(const SchemeParameters<Dim>& parameters, bodies::BodySet<Dim> bodies);
 
     /// Advance the particles by dt from time t (Asai 2012 projection step).
     StepReport<Dim> step(particles::ParticleSet<Dim>& ps, Real t, Real dt);
@@ -208,8 +210,11 @@ public:
     Index remove_escaped(particles::ParticleSet<Dim>& ps);
 
     const SchemeParameters<Dim>& parameters() const { return parameters_; }
-    const std::vector<bodies::WallBody<Dim>>& bodies() const { return bodies_; }
-    std::vector<bodies::WallBody<Dim>>& bodies() { return bodies_; }
+    /// The wall bodies, in [[wall]] order (body_set(): with the free bodies' rigid world).
+    const std::vector<bodies::WallBody<Dim>>& bodies() const { return bodies_.walls(); }
+    std::vector<bodies::WallBody<Dim>>& bodies() { return bodies_.walls(); }
+    const bodies::BodySet<Dim>& body_set() const { return bodies_; }
+    bodies::BodySet<Dim>& body_set() { return bodies_; }
     const sph::Kernel<Dim>& kernel() const { return kernel_; }
     const neighbors::CellGrid<Dim>& grid() const { return grid_; }
     const neighbors::NeighborList& fluid_neighbors() const { return fluid_neighbors_; }
@@ -238,29 +243,9 @@ public:
     {
         pressure_solver_ = std::move(solver);
     }
-    /// The free bodies' rigid world (bodies with free_index >= 0 are its bodies) and the
-    /// rigid sub-steps per fluid step.
-    void set_rigid_world(std::unique_ptr<bodies::RigidWorld> world, int substeps)
-    {
-        rigid_world_ = std::move(world);
-        rigid_substeps_ = substeps;
-    }
-    bodies::RigidWorld* rigid_world() { return rigid_world_.get(); }
-    const bodies::RigidWorld* rigid_world() const { return rigid_world_.get(); }
-    /// Everything of the bodies that a step changes: each wall body (pose, kinematics, removal,
-    /// surface elements), and the rigid world's state and broken supports of each free body.
-    /// The scheme is the only owner of body state; this is its copy for a roll-back.
-    struct BodyState
-    {
-        std::vector<bodies::WallBody<Dim>> bodies;
-        std::vector<bodies::RigidState> rigid; ///< per free body (free_index order)
-        std::vector<std::vector<bool>> broken; ///< per free body, per support
-    };
-    /// Copies the bodies' state into `to` (its buffers keep their capacity: no allocation once
-    /// sized).
-    void save_body_state(BodyState& to) const;
-    /// Sets the bodies' state to a saved one (the wall particles are the caller's).
-    void restore_body_state(const BodyState& from);
+    /// The free bodies' rigid world (bodies with free_index >= 0 are its bodies); null without.
+    bodies::RigidWorld* rigid_world() { return bodies_.rigid_world(); }
+    const bodies::RigidWorld* rigid_world() const { return bodies_.rigid_world(); }
     /// True if the next step's PPE solve builds its preconditioner afresh (so the state after
     /// this step depends on nothing the scheme keeps between steps). Always true without AMG
     /// reuse.
@@ -391,7 +376,7 @@ private:
     std::vector<std::pair<Index, Index>> fluid_wall_pairs_;
 
     SchemeParameters<Dim> parameters_;
-    std::vector<bodies::WallBody<Dim>> bodies_;
+    bodies::BodySet<Dim> bodies_;
     sph::Kernel<Dim> kernel_;
     Real mass_ = 0;
     Real lattice_sum_ = 1;
@@ -446,8 +431,6 @@ private:
     long ppe_solves_ = 0; ///< solve_ppe() calls so far (numbering of ISPH_DUMP_PPE files)
     std::unique_ptr<linsolve::PressureSolver> pressure_solver_;
     std::vector<bodies::BodyLoad<Dim>> loads_;
-    std::unique_ptr<bodies::RigidWorld> rigid_world_;
-    int rigid_substeps_ = 20;
     std::array<double, phase_names.size()> seconds_{};
 };
 

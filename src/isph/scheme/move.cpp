@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
 namespace isph::scheme
 {
@@ -150,7 +149,7 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
             body.displacement += dt * body.velocity; // a body given only a velocity
         any = any || body.displacement != body.previous_displacement;
     }
-    if (rigid_world_ != nullptr)
+    if (auto* rigid_world = bodies_.rigid_world())
     {
         // The fluid's load about each free body's centre of mass (loads_ holds this step's
         // pressure, viscous and collision parts, about the moment point).
@@ -171,15 +170,15 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
             // m + m_A (gravity included), so the load gains m_A (a^n - g) and I_A alpha^n; exact
             // once the motion is steady, stable for m_A > (m_a - m) / 2.
             const Vec<Dim> stabilise = body.added_mass * (body.acceleration - parameters_.gravity);
-            rigid_world_->set_load(body.free_index, to3<Dim>(Vec<Dim>(force + stabilise)),
-                                   moment + body.added_inertia * body.angular_acceleration);
+            rigid_world->set_load(body.free_index, to3<Dim>(Vec<Dim>(force + stabilise)),
+                                  moment + body.added_inertia * body.angular_acceleration);
         }
-        rigid_world_->advance(dt, rigid_substeps_);
+        rigid_world->advance(dt, bodies_.rigid_substeps());
         for (auto& body : bodies_)
         {
             if (body.free_index < 0)
                 continue;
-            const bodies::RigidState state = rigid_world_->state(body.free_index);
+            const bodies::RigidState state = rigid_world->state(body.free_index);
             const Vec<Dim> v = from3<Dim>(state.velocity);
             body.acceleration = (v - body.velocity) / dt;
             body.velocity = v;
@@ -190,7 +189,7 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
             pose_surface(body);
             any = true;
             // Has it left its supports (touched none of them for left_supports_duration)?
-            const auto& supports = rigid_world_->supports(body.free_index);
+            const auto& supports = rigid_world->supports(body.free_index);
             const bool touching = std::any_of(supports.begin(), supports.end(),
                                               [](const auto& c) { return c.touching; });
             if (supports.empty() || touching)
@@ -206,36 +205,7 @@ void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Rea
         }
     }
     if (any)
-        carry_walls(ps, bodies_);
-}
-
-template <int Dim> void IsphScheme<Dim>::save_body_state(BodyState& to) const
-{
-    to.bodies = bodies_;
-    const int n = rigid_world_ ? rigid_world_->body_count() : 0;
-    to.rigid.resize(us(n));
-    to.broken.resize(us(n));
-    for (int b = 0; b < n; ++b)
-    {
-        to.rigid[us(b)] = rigid_world_->state(b);
-        const auto& supports = rigid_world_->supports(b);
-        to.broken[us(b)].resize(supports.size());
-        for (std::size_t k = 0; k < supports.size(); ++k)
-            to.broken[us(b)][k] = supports[k].broken;
-    }
-}
-
-template <int Dim> void IsphScheme<Dim>::restore_body_state(const BodyState& from)
-{
-    if (from.bodies.size() != bodies_.size() ||
-        from.rigid.size() != us(rigid_world_ ? rigid_world_->body_count() : 0))
-        throw std::invalid_argument("IsphScheme::restore_body_state: a state of other bodies");
-    bodies_ = from.bodies;
-    for (std::size_t b = 0; b < from.rigid.size(); ++b)
-    {
-        rigid_world_->set_state(static_cast<int>(b), from.rigid[b]);
-        rigid_world_->set_broken(static_cast<int>(b), from.broken[b]);
-    }
+        carry_walls(ps, bodies_.walls());
 }
 
 template <int Dim>
@@ -251,7 +221,7 @@ void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool
             pose_surface(body);
     }
     if (carry)
-        carry_walls(ps, bodies_);
+        carry_walls(ps, bodies_.walls());
     for (auto& body : bodies_)
     {
         body.previous_displacement = body.displacement;
@@ -278,15 +248,11 @@ template void IsphScheme<2>::move_particles(particles::ParticleSet<2>&, Real);
 template void IsphScheme<2>::set_body_kinematics(Real, Real);
 template void IsphScheme<2>::update_bodies(particles::ParticleSet<2>&, Real, Real);
 template void IsphScheme<2>::place_bodies(particles::ParticleSet<2>&, Real, bool);
-template void IsphScheme<2>::save_body_state(BodyState&) const;
-template void IsphScheme<2>::restore_body_state(const BodyState&);
 template Index IsphScheme<2>::remove_escaped(particles::ParticleSet<2>&);
 template void IsphScheme<3>::move_particles(particles::ParticleSet<3>&, Real);
 template void IsphScheme<3>::set_body_kinematics(Real, Real);
 template void IsphScheme<3>::update_bodies(particles::ParticleSet<3>&, Real, Real);
 template void IsphScheme<3>::place_bodies(particles::ParticleSet<3>&, Real, bool);
-template void IsphScheme<3>::save_body_state(BodyState&) const;
-template void IsphScheme<3>::restore_body_state(const BodyState&);
 template Index IsphScheme<3>::remove_escaped(particles::ParticleSet<3>&);
 
 } // namespace isph::scheme

@@ -1,4 +1,4 @@
-// IsphScheme::save_body_state and restore_body_state, the roll-back an abort checkpoints from: a
+// bodies::BodySet::save and restore, the roll-back an abort checkpoints from: a
 // free box falling in a tank is saved, stepped and restored, and the step from the restored
 // state repeats the first to the bit (poses, kinematics, the rigid world's state).
 #include "isph/app/case_to_scheme.hpp"
@@ -42,18 +42,20 @@ density = 800.0
 
 } // namespace
 
-TEST(BodyState, RestoredStateRepeatsTheStepToTheBit)
+TEST(BodySet, RestoredStateRepeatsTheStepToTheBit)
 {
     const auto config = io::parse_case_string(tank, "body_state.toml");
     auto setup = app::build_setup<2>(config);
-    scheme::IsphScheme<2> scheme(app::parameters_of<2>(config, setup), std::move(setup.bodies));
-    scheme.set_rigid_world(std::move(setup.rigid_world), setup.rigid_substeps);
+    scheme::IsphScheme<2> scheme(app::parameters_of<2>(config, setup),
+                                 bodies::BodySet<2>(std::move(setup.bodies),
+                                                    std::move(setup.rigid_world),
+                                                    setup.rigid_substeps));
     auto& ps = setup.ps;
     test::set_rest_mass_and_density(ps, scheme, config.density);
     const Real dt = 0.001;
     scheme.step(ps, 0, dt);
-    scheme::IsphScheme<2>::BodyState saved;
-    scheme.save_body_state(saved);
+    bodies::BodySet<2>::State saved;
+    scheme.body_set().save(saved);
     const auto ps_saved = ps;
     const auto& box = scheme.bodies()[1];
     ASSERT_GE(box.free_index, 0);
@@ -65,7 +67,7 @@ TEST(BodyState, RestoredStateRepeatsTheStepToTheBit)
     // Free fall over one step moves it by about g dt^2 (the fluid is 0.2 m below).
     ASSERT_LT(d1[1], d0[1]);
 
-    scheme.restore_body_state(saved);
+    scheme.body_set().restore(saved);
     EXPECT_EQ(scheme.bodies()[1].displacement, d0);
     EXPECT_EQ(scheme.rigid_world()->state(box.free_index).centre_of_mass,
               saved.rigid[static_cast<std::size_t>(box.free_index)].centre_of_mass);
@@ -79,11 +81,11 @@ TEST(BodyState, RestoredStateRepeatsTheStepToTheBit)
     EXPECT_EQ(r2.orientation.coeffs(), r1.orientation.coeffs());
 }
 
-TEST(BodyState, RefusesAStateOfOtherBodies)
+TEST(BodySet, RefusesAStateOfOtherBodies)
 {
     const auto config = io::parse_case_string(tank, "body_state.toml");
     auto setup = app::build_setup<2>(config);
     scheme::IsphScheme<2> scheme(app::parameters_of<2>(config, setup), std::move(setup.bodies));
-    scheme::IsphScheme<2>::BodyState empty;
-    EXPECT_THROW(scheme.restore_body_state(empty), std::invalid_argument);
+    bodies::BodySet<2>::State empty;
+    EXPECT_THROW(scheme.body_set().restore(empty), std::invalid_argument);
 }
