@@ -72,7 +72,7 @@ def run(isph, out, threads, density, friction, dims, end_time):
                  "max_fluid_particles_leaked": s["walls"]["max_fluid_particles_leaked"],
                  "wall_time_s": s["wall_time_s"]}
     return {"density_kg_m3": density, "bearing_friction": friction,
-            f"weight_{u}": weight, **extra,
+            "end_time_s": s["end_time"], f"weight_{u}": weight, **extra,
             "left_supports_at_s": s["bodies"]["girder"]["left_supports_at_s"],
             "first_slide_at_s": slid,
             "criterion_exceeded_at_s": criterion,
@@ -142,8 +142,8 @@ def main():
                 label=f"rho {r['density_kg_m3']:g}, mu {r['bearing_friction']:g}")
     ax.set_xlabel("x of the girder's centroid (m)")
     ax.set_ylabel("z (m)")
-    t_end = runs[0]["path"]["t"][-1] if runs else 0
-    ax.set_title(f"Girder paths, {d}D flume, 0-{t_end:.0f} s" + (" (centre line y)" if d == 3 else ""))
+    ax.set_title(f"Girder paths, {d}D flume" + (" (its reference point's x and z)" if d == 3 else
+                                                 ", 0-4 s"))
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()

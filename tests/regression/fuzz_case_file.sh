@@ -12,6 +12,7 @@ clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-reco
   -I"$src/src" -isystem /usr/include/eigen3 \
   "$src/tests/fuzz/fuzz_case_file.cpp" "$src/src/isph/io/case_file.cpp" "$src/src/isph/io/case_schema.cpp" \
   "$src/src/isph/geometry/shape.cpp" "$src/src/isph/geometry/mesh.cpp" \
+  "$src/src/isph/linsolve/petsc_stub.cpp" \
   -ltomlplusplus -lfmt -o "$out/fuzz_case_file" 2> "$out/build.log" \
   || { echo "FAIL: fuzz target does not build: $(tail -5 "$out/build.log")"; exit 1; }
 seconds="${ISPH_FUZZ_SECONDS:-30}"
