@@ -41,6 +41,10 @@ struct RunStatistics
     linsolve::MatrixTraffic ppe_traffic; ///< PPE matrix passes
     double ppe_setup_seconds = 0;        ///< preconditioner set-ups
     std::int64_t ppe_floor_solves = 0;   ///< PPE solves accepted on the residual's round-off floor
+    /// Sums over this process's steps of the work counts (StepReport): particles, PPE unknowns
+    /// and entries, neighbour-list entries.
+    double work_fluid = 0, work_wall = 0, work_ppe_unknowns = 0, work_ppe_nonzeros = 0;
+    double work_fluid_neighbors = 0, work_marker_neighbors = 0;
 
     /// Add one step's report; true when it is the first solve accepted on the round-off floor.
     template <int Dim> bool record(const scheme::StepReport<Dim>& report)
@@ -53,6 +57,12 @@ struct RunStatistics
         ppe_iterations_max = std::max(ppe_iterations_max, report.solver.iterations);
         ppe_traffic += report.solver.matrix_traffic;
         ppe_setup_seconds += report.solver.setup_seconds;
+        work_fluid += static_cast<double>(report.fluid_particles);
+        work_wall += static_cast<double>(report.wall_particles);
+        work_ppe_unknowns += static_cast<double>(report.ppe_unknowns);
+        work_ppe_nonzeros += static_cast<double>(report.ppe_nonzeros);
+        work_fluid_neighbors += static_cast<double>(report.fluid_neighbor_entries);
+        work_marker_neighbors += static_cast<double>(report.marker_neighbor_entries);
         return report.solver.reason == "round_off_floor" && ppe_floor_solves++ == 0;
     }
 };

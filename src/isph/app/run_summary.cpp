@@ -184,6 +184,16 @@ void write_summary(const io::CaseConfig& config, const RunParts<Dim>& run, const
         steps > run.clock.first_step
             ? wall / (double(steps - run.clock.first_step) * std::max<Index>(1, ps.n_fluid))
             : 0.0;
+    // Mean work of this process's steps: what the phases' traffic is counted from
+    // (bench/profile_3d.py).
+    const double steps_here = static_cast<double>(std::max<long>(1, steps - run.clock.first_step));
+    timing["work_per_step"] = {
+        {"fluid_particles", run.stats.work_fluid / steps_here},
+        {"wall_particles", run.stats.work_wall / steps_here},
+        {"ppe_unknowns", run.stats.work_ppe_unknowns / steps_here},
+        {"ppe_nonzeros", run.stats.work_ppe_nonzeros / steps_here},
+        {"fluid_neighbor_entries", run.stats.work_fluid_neighbors / steps_here},
+        {"marker_neighbor_entries", run.stats.work_marker_neighbors / steps_here}};
     j["timing"] = timing;
     // How idle OpenMP threads wait changes the wall times (docs/running.md, "Threads"): the
     // variables that were set go with the timings.

@@ -11,7 +11,7 @@ namespace isph::scheme
 
 template <int Dim> void IsphScheme<Dim>::collide_particles(particles::ParticleSet<Dim>& ps, Real dt)
 {
-    detail::PhaseTimer timer(seconds_[corrector]);
+    detail::PhaseTimer timer(seconds_[move]);
     collision_count_ = 0;
     if (!(parameters_.collision_distance > 0))
         return;

@@ -47,7 +47,7 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
                                                                 ps.pressure[j], ps.density[j], g);
             else
             {
-                const Real v_j = ps.mass[j] / ps.density[j];
+                const Real v_j = volume_[j];
                 grad_p += sph::pressure_gradient_difference<Dim>(v_j, p_i, rho_difference,
                                                                  ps.pressure[j], g);
                 if (form == PG::corrected)

@@ -127,6 +127,7 @@ template <int Dim> void IsphScheme<Dim>::remove_walls_due(particles::ParticleSet
 template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet<Dim>& ps)
 {
     detail::PhaseTimer timer(seconds_[neighbor_search]);
+    marker_weights_velocity_ = false; // the lists and the order change
     // Sort the fluid block by cell (memory order = space order); walls are sorted at set-up.
     std::span<const Vec<Dim>> fluid_pos(ps.position.data(), us(ps.n_fluid));
     const auto order = grid_.sort_order(fluid_pos);
@@ -216,6 +217,12 @@ template <int Dim> void IsphScheme<Dim>::compute_density(particles::ParticleSet<
     }
     for (Index i = ps.n_fluid; i < ps.size(); ++i)
         ps.density[us(i)] = parameters_.rho_0;
+    // V_j = m_j / rho_j, once per step: every pair loop after this reads it instead of
+    // dividing per pair (a division is a large share of a pair's cost).
+    volume_.resize(us(ps.size()));
+#pragma omp parallel for schedule(static) if (ps.size() >= parallel_min_work())
+    for (Index i = 0; i < ps.size(); ++i)
+        volume_[us(i)] = ps.mass[us(i)] / ps.density[us(i)];
 }
 
 template <int Dim> void IsphScheme<Dim>::detect_free_surface(particles::ParticleSet<Dim>& ps)
@@ -288,6 +295,11 @@ StepReport<Dim> IsphScheme<Dim>::step_report(const particles::ParticleSet<Dim>& 
     StepReport<Dim> report;
     report.solver = solver;
     report.ppe_unknowns = ppe_matrix().rows();
+    report.ppe_nonzeros = ppe_matrix().nonzeros();
+    report.fluid_particles = ps.n_fluid;
+    report.wall_particles = ps.n_wall;
+    report.fluid_neighbor_entries = static_cast<Index>(fluid_neighbors_.indices.size());
+    report.marker_neighbor_entries = static_cast<Index>(marker_neighbors_.indices.size());
     report.unanchored_particles = unanchored_count_;
     report.collisions = collision_count_;
     report.wall_guard_corrections = wall_guard_count_;

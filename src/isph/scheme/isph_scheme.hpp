@@ -125,10 +125,19 @@ template <int Dim> struct SchemeParameters
 };
 
 /// Names of the timed phases (timing in summary.json).
-inline constexpr std::array<const char*, 9> phase_names{
-    "neighbor_search", "density_free_surface", "marker_interpolation",
-    "predictor",       "ppe_assembly",         "ppe_solve",
-    "corrector",       "measurement",          "output"};
+/// corrector: the projection's velocity update and the pressure loads; move: the collision step,
+/// the bodies' update, the move with the wall guard, shifting and the removal of escaped
+/// particles.
+inline constexpr std::array<const char*, 10> phase_names{"neighbor_search",
+                                                         "density_free_surface",
+                                                         "marker_interpolation",
+                                                         "predictor",
+                                                         "ppe_assembly",
+                                                         "ppe_solve",
+                                                         "corrector",
+                                                         "move",
+                                                         "measurement",
+                                                         "output"};
 enum Phase
 {
     neighbor_search,
@@ -138,6 +147,7 @@ enum Phase
     ppe_assembly,
     ppe_solve,
     corrector,
+    move,
     measurement,
     output
 };
@@ -147,6 +157,13 @@ template <int Dim> struct StepReport
 {
     linsolve::SolverReport solver;
     Index ppe_unknowns = 0;
+    Index ppe_nonzeros = 0;    ///< entries of the PPE matrix
+    Index fluid_particles = 0; ///< after the step
+    Index wall_particles = 0;
+    /// Entries of the step's neighbour lists: fluid particles' (fluid and wall neighbours) and
+    /// markers' (the work of the pair loops; bench/profile_3d.py's traffic model).
+    Index fluid_neighbor_entries = 0;
+    Index marker_neighbor_entries = 0;
     Index free_surface_count = 0;
     Index removed_particles = 0;      ///< left the domain this step
     Index wall_guard_corrections = 0; ///< particles put back by the wall guard this step
@@ -279,6 +296,14 @@ private:
     /// surface probe) from its fluid neighbours x_nb, psi (kernel weights V_j W): s_j for each
     /// of them, the air at p = 0 joining as one more point (docs/theory.md, "Marker
     /// interpolation"). Returns false if x_v lies on the free surface (p = 0 given).
+    bool marker_on_free_surface(const MarkerSupport& support) const;
+    /// Whether the air (1 - S_fluid - S_wall > marker_air_min_share) joins the pressure weights.
+    bool marker_air_point(const MarkerSupport& support) const;
+    /// Marker k's support, its fluid neighbours' positions and kernel weights (list order).
+    MarkerSupport marker_support_of(const particles::ParticleSet<Dim>& ps, Index k,
+                                    std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi) const;
+    /// Each marker's support, velocity weights (into marker_weights_), class and wall_known_.
+    void weigh_markers(particles::ParticleSet<Dim>& ps);
     bool pressure_weights(const Vec<Dim>& x_v, const MarkerSupport& support,
                           std::vector<Vec<Dim>>& x_nb, std::vector<Real>& psi,
                           std::vector<Real>& s) const;
@@ -393,6 +418,21 @@ private:
     /// (docs/benchmarks.md).
     std::vector<Real> marker_weights_;
     std::vector<Index> marker_weight_offsets_;
+    /// How a marker's pressure is found (weigh_markers): dry (p = 0, the wall's velocity), on the
+    /// free surface (p = 0), with its velocity weights, or with the air point joining.
+    enum class MarkerClass : std::uint8_t
+    {
+        dry,
+        surface,
+        velocity_weights,
+        air
+    };
+    std::vector<MarkerClass> marker_class_;
+    /// Particle volume V_j = m_j / rho_j of the step (compute_density).
+    std::vector<Real> volume_;
+    /// marker_weights_ holds the velocity weights of the current positions (weigh_markers ran
+    /// since the last neighbour search and the pressure has not replaced any of them).
+    bool marker_weights_velocity_ = false;
     /// Per wall particle: 1 if its pressure is the Dirichlet p = 0 (dry or free-surface marker).
     std::vector<std::uint8_t> wall_known_;
     Real lattice_moment_det_ = 1; ///< moment determinant of a full lattice support

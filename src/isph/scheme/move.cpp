@@ -13,7 +13,7 @@ namespace isph::scheme
 
 template <int Dim> void IsphScheme<Dim>::move_particles(particles::ParticleSet<Dim>& ps, Real dt)
 {
-    detail::PhaseTimer timer(seconds_[corrector]);
+    detail::PhaseTimer timer(seconds_[move]);
     const Index nf = ps.n_fluid;
     const Real min_gap = parameters_.wall_min_distance * parameters_.dp;
     const bool guard = min_gap > 0;
@@ -134,6 +134,7 @@ template <int Dim> Mat<Dim> rotation_of(const bodies::Quaternion& q)
 template <int Dim>
 void IsphScheme<Dim>::update_bodies(particles::ParticleSet<Dim>& ps, Real t, Real dt)
 {
+    detail::PhaseTimer timer(seconds_[move]);
     bool any = false;
     for (auto& body : bodies_)
     {
@@ -231,6 +232,7 @@ void IsphScheme<Dim>::place_bodies(particles::ParticleSet<Dim>& ps, Real t, bool
 
 template <int Dim> Index IsphScheme<Dim>::remove_escaped(particles::ParticleSet<Dim>& ps)
 {
+    detail::PhaseTimer timer(seconds_[move]);
     std::vector<std::uint8_t> keep(us(ps.n_fluid), 1);
     Index removed = 0;
     for (Index i = 0; i < ps.n_fluid; ++i)

@@ -73,7 +73,7 @@ void IsphScheme<Dim>::mark_surface_rows(const particles::ParticleSet<Dim>& ps,
                 continue;
             const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
             const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
-            const Real v_j = ps.mass[j] / ps.density[j];
+            const Real v_j = volume_[j];
             b -= v_j * g * r_ij.transpose();
             sum_grad += v_j * g;
         }
@@ -195,8 +195,7 @@ void IsphScheme<Dim>::fill_surface_row(Matrix& matrix, const particles::Particle
             continue;
         const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
         const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
-        const auto c =
-            static_cast<typename Matrix::value_type>(d * (ps.mass[j] / ps.density[j]) * bn.dot(g));
+        const auto c = static_cast<typename Matrix::value_type>(d * volume_[j] * bn.dot(g));
         diag -= c;
         const Index col = unknown_[j];
         if (col >= 0)
@@ -251,7 +250,7 @@ void IsphScheme<Dim>::fill_fluid_row(Matrix& matrix, const particles::ParticleSe
                    sph::ppe_laplacian_coefficient(ps.mass[j], ps.density[us(i)], ps.density[j],
                                                   rho_0, f_ij) *
                    r_ij;
-            b -= (ps.mass[j] / ps.density[j]) * g * r_ij.transpose();
+            b -= volume_[j] * g * r_ij.transpose();
         }
         if (std::abs(b.determinant()) > parameters_.min_correction_determinant)
         {
@@ -268,7 +267,7 @@ void IsphScheme<Dim>::fill_fluid_row(Matrix& matrix, const particles::ParticleSe
         Real c = laplacian_scale_ * sph::ppe_laplacian_coefficient(ps.mass[j], ps.density[us(i)],
                                                                    ps.density[j], rho_0, f_ij);
         if (correct)
-            c += (ps.mass[j] / ps.density[j]) * m_i.dot(b_inv * g);
+            c += volume_[j] * m_i.dot(b_inv * g);
         // The coefficient as stored (single or double, ppe.matrix_precision); the
         // diagonal sums the stored ones, so the row still sums to zero up to the
         // diagonal's own rounding.
@@ -287,8 +286,7 @@ void IsphScheme<Dim>::fill_fluid_row(Matrix& matrix, const particles::ParticleSe
         const Vec<Dim>& u_j = (flux_neumann && static_cast<Index>(j) >= nf)
                                   ? ps.marker_velocity[j - us(nf)]
                                   : ps.velocity_star[j];
-        div_u +=
-            sph::divergence_term<Dim>(ps.mass[j] / ps.density[j], ps.velocity_star[us(i)], u_j, g);
+        div_u += sph::divergence_term<Dim>(volume_[j], ps.velocity_star[us(i)], u_j, g);
     }
     matrix.values[us(diag_pos)] = static_cast<typename Matrix::value_type>(diag);
     // Asai et al. 2012: source = (rho_0/dt) div u* + alpha (rho_0 - rho_i)/dt^2.
@@ -365,6 +363,7 @@ void IsphScheme<Dim>::assemble_ppe_into(Matrix& matrix, particles::ParticleSet<D
     // The marker weights live on in the wall rows; released so that they do not add to the
     // memory peak of the solve.
     marker_weights_ = std::vector<Real>();
+    marker_weights_velocity_ = false;
 }
 
 template void IsphScheme<2>::anchor_free_surface(particles::ParticleSet<2>&);

@@ -30,8 +30,7 @@ template <int Dim> void IsphScheme<Dim>::predict_velocity(particles::ParticleSet
                 const auto j = us(fluid_neighbors_.indices[us(a)]);
                 const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
                 const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
-                grad_u += (ps.mass[j] / ps.density[j]) * (ps.velocity[j] - ps.velocity[us(i)]) *
-                          g.transpose();
+                grad_u += volume_[j] * (ps.velocity[j] - ps.velocity[us(i)]) * g.transpose();
             }
             const Mat<Dim> s = 0.5 * (grad_u + grad_u.transpose());
             nu_eff[us(i)] = nu + cs2 * std::sqrt(2.0 * (s.array() * s.array()).sum());

@@ -15,7 +15,7 @@ template <int Dim> void IsphScheme<Dim>::shift_particles(particles::ParticleSet<
     max_shift_ = 0;
     if (!parameters_.shifting)
         return;
-    detail::PhaseTimer timer(seconds_[corrector]);
+    detail::PhaseTimer timer(seconds_[move]);
     const Index nf = ps.n_fluid;
     const Real h = parameters_.h, support = kernel_.support();
     const Real w_dp = kernel_.value(parameters_.dp);
