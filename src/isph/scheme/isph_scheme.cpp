@@ -202,18 +202,29 @@ template <int Dim> void IsphScheme<Dim>::compute_density(particles::ParticleSet<
 {
     detail::PhaseTimer timer(seconds_[density_free_surface]);
     const Real w0 = kernel_.value(0.0);
+    // The position divergence of the free-surface test is summed in the same pass over the
+    // pairs: -sum_j V r_ij . grad W_ij = -V sum_j r dW/dr, with V the lattice volume of
+    // gradient_scale_ (detect_free_surface).
+    const bool divergence = parameters_.free_surface_divergence > 0;
+    const Real volume = mass_ / parameters_.rho_0;
+    position_divergence_.resize(divergence ? us(ps.n_fluid) : 0);
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < ps.n_fluid; ++i)
     {
         // Summation density over fluid and wall neighbours (walls fill the support).
-        Real rho = ps.mass[us(i)] * w0;
+        Real rho = ps.mass[us(i)] * w0, div_r = 0;
         for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
              ++a)
         {
             const auto j = us(fluid_neighbors_.indices[us(a)]);
-            rho += ps.mass[j] * kernel_.value((ps.position[us(i)] - ps.position[j]).norm());
+            const Real r = (ps.position[us(i)] - ps.position[j]).norm();
+            rho += ps.mass[j] * kernel_.value(r);
+            if (divergence)
+                div_r -= r * kernel_.derivative(r);
         }
         ps.density[us(i)] = rho;
+        if (divergence)
+            position_divergence_[us(i)] = gradient_scale_ * volume * div_r;
     }
     for (Index i = ps.n_fluid; i < ps.size(); ++i)
         ps.density[us(i)] = parameters_.rho_0;
@@ -229,27 +240,18 @@ template <int Dim> void IsphScheme<Dim>::detect_free_surface(particles::Particle
 {
     detail::PhaseTimer timer(seconds_[density_free_surface]);
     // Density criterion (docs/theory.md): rho_i / rho_0 < threshold -> free surface; and the
-    // position divergence, which also sees a support that is sparse or one-sided but dense
-    // enough by the summation (a splash particle among splash particles).
+    // position divergence (compute_density), which also sees a support that is sparse or
+    // one-sided but dense enough by the summation (a splash particle among splash particles).
     const Real limit = parameters_.free_surface_threshold * parameters_.rho_0;
     const Real divergence_limit = parameters_.free_surface_divergence * Dim;
-    const Real volume = mass_ / parameters_.rho_0; // the lattice volume of gradient_scale_
+    const bool divergence = divergence_limit > 0;
+    if (divergence && position_divergence_.size() != us(ps.n_fluid))
+        throw Error("detect_free_surface needs compute_density of the same particles first");
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < ps.n_fluid; ++i)
     {
-        bool surface = ps.density[us(i)] < limit;
-        if (!surface && divergence_limit > 0)
-        {
-            Real div_r = 0;
-            for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
-                 ++a)
-            {
-                const auto j = us(fluid_neighbors_.indices[us(a)]);
-                const Vec<Dim> r_ij = ps.position[us(i)] - ps.position[j];
-                div_r -= volume * r_ij.dot(kernel_.gradient(r_ij, r_ij.norm()));
-            }
-            surface = gradient_scale_ * div_r < divergence_limit;
-        }
+        const bool surface = ps.density[us(i)] < limit ||
+                             (divergence && position_divergence_[us(i)] < divergence_limit);
         ps.free_surface[us(i)] = surface ? 1 : 0;
     }
 }

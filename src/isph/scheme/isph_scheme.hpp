@@ -430,6 +430,8 @@ private:
     std::vector<MarkerClass> marker_class_;
     /// Particle volume V_j = m_j / rho_j of the step (compute_density).
     std::vector<Real> volume_;
+    /// Per fluid particle: the position divergence of the free-surface test (compute_density).
+    std::vector<Real> position_divergence_;
     /// marker_weights_ holds the velocity weights of the current positions (weigh_markers ran
     /// since the last neighbour search and the pressure has not replaced any of them).
     bool marker_weights_velocity_ = false;
