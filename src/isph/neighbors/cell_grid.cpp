@@ -178,6 +178,10 @@ template <int Dim> void CellGrid<Dim>::bin(std::span<const Vec<Dim>> points)
     for (std::size_t a = 0; a < n; ++a)
         cell[a] = cell_of(points[a]);
     stable_counting_sort(std::span<const Index>(cell.get(), n), cell_count_, &cell_start_, binned_);
+    binned_points_.resize(n);
+#pragma omp parallel for schedule(static) if (n >= parallel_min_items())
+    for (std::size_t a = 0; a < n; ++a)
+        binned_points_[a] = points[static_cast<std::size_t>(binned_[a])];
 }
 
 template <int Dim>

@@ -146,14 +146,14 @@ public:
         }
         std::int32_t* const dst = reserve(bound);
         const Index* const binned = binned_.data();
-        const Vec<Dim>* const points = points_.data();
+        const Vec<Dim>* const points = binned_points_.data();
         Index count = 0;
         for (int k = 0; k < runs; ++k)
             for (Index a = run_begin[static_cast<std::size_t>(k)];
                  a < run_end[static_cast<std::size_t>(k)]; ++a)
             {
                 const Index j = binned[a];
-                const Real r2 = (x - points[j]).squaredNorm();
+                const Real r2 = (x - points[a]).squaredNorm();
                 dst[count] = static_cast<std::int32_t>(j);
                 count += static_cast<Index>((r2 < r2max) & (j != skip));
             }
@@ -176,6 +176,9 @@ private:
     std::vector<Index> cell_start_;       ///< size cell_count + 1
     std::vector<Index> binned_;           ///< point indices ordered by cell
     std::span<const Vec<Dim>> points_;    ///< the binned points (not owned)
+    /// Their positions at bin() in binned order: the list builder reads its candidates
+    /// contiguously instead of through binned_ (for_each_near reads the live points_).
+    std::vector<Vec<Dim>> binned_points_;
 };
 
 /// Neighbour lists of the query points `queries` among the binned points of `grid` within
