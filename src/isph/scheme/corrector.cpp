@@ -18,6 +18,15 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
     using PG = typename SchemeParameters<Dim>::PressureGradient;
     const PG gradient = parameters_.pressure_gradient;
     const bool skip_known_walls = parameters_.wall_free_surface;
+    // p_j / rho_j^2 of the symmetric form, once per particle rather than once per pair.
+    std::vector<Real> p_over_rho2;
+    if (gradient != PG::corrected)
+    {
+        p_over_rho2.resize(us(ps.size()));
+#pragma omp parallel for schedule(static) if (ps.size() >= parallel_min_work())
+        for (Index j = 0; j < ps.size(); ++j)
+            p_over_rho2[us(j)] = ps.pressure[us(j)] / (ps.density[us(j)] * ps.density[us(j)]);
+    }
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < nf; ++i)
     {
@@ -43,8 +52,8 @@ template <int Dim> void IsphScheme<Dim>::correct_velocity(particles::ParticleSet
             const Vec<Dim> r_ij = x_i - ps.position[j];
             const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
             if (form == PG::symmetric)
-                grad_p += sph::pressure_gradient_symmetric<Dim>(ps.mass[j], p_i, rho_i,
-                                                                ps.pressure[j], ps.density[j], g);
+                grad_p += sph::pressure_gradient_symmetric<Dim>(ps.mass[j], p_over_rho2[us(i)],
+                                                                p_over_rho2[j], g);
             else
             {
                 const Real v_j = volume_[j];

@@ -45,18 +45,19 @@ void IsphScheme<Dim>::add_viscous_loads(const particles::ParticleSet<Dim>& ps,
     const Index nf = ps.n_fluid;
     std::vector<Vec<Dim>> wall_viscous(us(ps.n_wall), Vec<Dim>::Zero());
     if (!bodies_.empty())
-        for_each_fluid_wall_pair(ps,
-                                 [&](Index i, Index j, const Vec<Dim>& r_ij, const Vec<Dim>& g)
-                                 {
-                                     const Real f_ij = sph::laplacian_factor<Dim>(r_ij, g, eta2_);
-                                     const Vec<Dim> f_on_fluid =
-                                         ps.mass[us(i)] *
-                                         sph::viscous_term<Dim>(
-                                             ps.mass[us(j)], ps.density[us(i)], ps.density[us(j)],
-                                             nu_eff[us(i)], nu_eff[us(i)], f_ij,
-                                             ps.velocity[us(i)] - ps.velocity[us(j)]);
-                                     wall_viscous[us(j - nf)] -= laplacian_scale_ * f_on_fluid;
-                                 });
+        for_each_fluid_wall_pair(
+            ps,
+            [&](Index i, Index j, const Vec<Dim>& r_ij, const Vec<Dim>&)
+            {
+                // The pair term of predict_velocity, to the bit.
+                const Real rho_i = ps.density[us(i)];
+                const Vec<Dim> f_on_fluid =
+                    ps.mass[us(i)] *
+                    sph::viscous_pair<Dim>(kernel_, r_ij, volume_[us(j)], 1.0 / rho_i,
+                                           rho_i * nu_eff[us(i)], ps.density[us(j)] * nu_eff[us(i)],
+                                           eta2_, ps.velocity[us(i)] - ps.velocity[us(j)]);
+                wall_viscous[us(j - nf)] -= laplacian_scale_ * f_on_fluid;
+            });
     add_wall_loads(ps, wall_viscous, &bodies::BodyLoad<Dim>::viscous_force,
                    &bodies::BodyLoad<Dim>::viscous_moment_y);
 }

@@ -262,10 +262,10 @@ void IsphScheme<Dim>::fill_fluid_row(Matrix& matrix, const particles::ParticleSe
     {
         const auto j = us(fluid_neighbors_.indices[us(a)]);
         const Vec<Dim> r_ij = x_i - ps.position[j];
-        const Vec<Dim> g = kernel_.gradient(r_ij, r_ij.norm());
-        const Real f_ij = sph::laplacian_factor<Dim>(r_ij, g, eta2_);
-        Real c = laplacian_scale_ * sph::ppe_laplacian_coefficient(ps.mass[j], ps.density[us(i)],
-                                                                   ps.density[j], rho_0, f_ij);
+        const auto pair = sph::ppe_laplacian_pair<Dim>(kernel_, r_ij, ps.mass[j], ps.density[us(i)],
+                                                       ps.density[j], rho_0, eta2_);
+        const Vec<Dim>& g = pair.grad_w;
+        Real c = laplacian_scale_ * pair.c;
         if (correct)
             c += volume_[j] * m_i.dot(b_inv * g);
         // The coefficient as stored (single or double, ppe.matrix_precision); the

@@ -41,19 +41,17 @@ template <int Dim> void IsphScheme<Dim>::predict_velocity(particles::ParticleSet
     {
         const Vec<Dim>& x_i = ps.position[us(i)];
         const Vec<Dim>& u_i = ps.velocity[us(i)];
+        const Real rho_i = ps.density[us(i)], inv_rho_i = 1.0 / rho_i;
+        const Real mu_i = rho_i * nu_eff[us(i)];
         Vec<Dim> lap = Vec<Dim>::Zero();
         for (Index a = fluid_neighbors_.offsets[us(i)]; a < fluid_neighbors_.offsets[us(i) + 1];
              ++a)
         {
             const auto j = us(fluid_neighbors_.indices[us(a)]);
-            const Vec<Dim> r_ij = x_i - ps.position[j];
-            const Real r = r_ij.norm();
-            const Vec<Dim> g = kernel_.gradient(r_ij, r);
-            const Real f_ij = sph::laplacian_factor<Dim>(r_ij, g, eta2_);
             const Real nu_j = static_cast<Index>(j) < nf ? nu_eff[j] : nu_eff[us(i)];
             // Morris et al. 1997 viscous term (walls carry the marker-derived velocity).
-            lap += sph::viscous_term<Dim>(ps.mass[j], ps.density[us(i)], ps.density[j],
-                                          nu_eff[us(i)], nu_j, f_ij, u_i - ps.velocity[j]);
+            lap += sph::viscous_pair<Dim>(kernel_, x_i - ps.position[j], volume_[j], inv_rho_i,
+                                          mu_i, ps.density[j] * nu_j, eta2_, u_i - ps.velocity[j]);
         }
         ps.velocity_star[us(i)] = u_i + dt * (laplacian_scale_ * lap + parameters_.gravity);
     }

@@ -94,6 +94,24 @@ public:
         return norm_ * (-0.75 * t * t) * inv_h_ / r;
     }
 
+    /// The same with 1 / r given (r > 0): a pair loop that finds 1 / r from a division it shares
+    /// with other factors of the pair avoids the division here.
+    Real derivative_over_r(Real r, Real inv_r) const
+    {
+        if (r >= support_)
+            return 0.0;
+        const Real q = r * inv_h_;
+        if (type_ == KernelType::wendland_c2)
+        {
+            const Real t = std::max(0.0, 1.0 - 0.5 * q);
+            return norm_ * (-5.0 * t * t * t) * inv_h_ * inv_h_;
+        }
+        if (q < 1.0)
+            return norm_ * (-3.0 + 2.25 * q) * inv_h_ * inv_h_;
+        const Real t = std::max(0.0, 2.0 - q);
+        return norm_ * (-0.75 * t * t) * inv_h_ * inv_r;
+    }
+
     /// grad_i W_ij = dW/dr * r_ij / |r_ij|, with r_ij = x_i - x_j (zero at r = 0).
     Vec<Dim> gradient(const Vec<Dim>& r_ij, Real r) const
     {

@@ -4,6 +4,8 @@
 
 #include "isph/core/types.hpp"
 
+#include <cmath>
+
 namespace isph::sph
 {
 
@@ -21,6 +23,52 @@ inline Real ppe_laplacian_coefficient(Real m_j, Real rho_i, Real rho_j, Real rho
 {
     const Real s = rho_i + rho_j;
     return 8.0 * rho_0 * m_j * f_ij / (s * s);
+}
+
+/// A pair's kernel gradient and its PPE Laplacian coefficient (ppe_laplacian_coefficient with
+/// the F_ij of laplacian_factor), found with one division, 1 / (r (r^2 + eta^2) (rho_i +
+/// rho_j)^2), where the separate functions take three (the kernel's 1 / r, F_ij's and the
+/// coefficient's): the same values up to rounding. Zero for r = 0.
+template <int Dim> struct LaplacianPair
+{
+    Vec<Dim> grad_w = Vec<Dim>::Zero();
+    Real c = 0;
+};
+template <int Dim, class Kernel>
+inline LaplacianPair<Dim> ppe_laplacian_pair(const Kernel& kernel, const Vec<Dim>& r_ij, Real m_j,
+                                             Real rho_i, Real rho_j, Real rho_0, Real eta2)
+{
+    LaplacianPair<Dim> pair;
+    const Real r2 = r_ij.squaredNorm();
+    const Real r = std::sqrt(r2);
+    if (!(r > 0))
+        return pair;
+    const Real s2 = (rho_i + rho_j) * (rho_i + rho_j);
+    const Real ds2 = (r2 + eta2) * s2;
+    const Real inv = 1.0 / (r * ds2);
+    const Real f_over_r = kernel.derivative_over_r(r, inv * ds2); // 1 / r = inv d s^2
+    pair.grad_w = f_over_r * r_ij;
+    // c = 8 rho_0 m_j F_ij / s^2 with F_ij = f_over_r r^2 / d, and 1 / (d s^2) = inv r.
+    pair.c = 8.0 * rho_0 * m_j * f_over_r * r2 * (inv * r);
+    return pair;
+}
+
+/// The viscous pair term of viscous_term, found with one division, 1 / (r (r^2 + eta^2)), where
+/// the separate functions take three: v_j = m_j / rho_j, inv_rho_i = 1 / rho_i, so that
+/// m_j / (rho_i rho_j) = v_j inv_rho_i. The same value up to rounding; zero for r = 0.
+template <int Dim, class Kernel>
+inline Vec<Dim> viscous_pair(const Kernel& kernel, const Vec<Dim>& r_ij, Real v_j, Real inv_rho_i,
+                             Real mu_i, Real mu_j, Real eta2, const Vec<Dim>& u_ij)
+{
+    const Real r2 = r_ij.squaredNorm();
+    const Real r = std::sqrt(r2);
+    if (!(r > 0))
+        return Vec<Dim>::Zero();
+    const Real d = r2 + eta2;
+    const Real inv = 1.0 / (r * d);
+    const Real f_over_r = kernel.derivative_over_r(r, inv * d); // 1 / r = inv d
+    const Real f_ij = f_over_r * r2 * (inv * r);                // F_ij = f_over_r r^2 / d
+    return (v_j * (mu_i + mu_j) * f_ij * inv_rho_i) * u_ij;
 }
 
 /// Divergence pair term (difference form): div(u)_i = sum_j V_j (u_j - u_i) . grad_w_ij.
@@ -47,6 +95,14 @@ inline Vec<Dim> pressure_gradient_symmetric(Real m_j, Real p_i, Real rho_i, Real
                                             const Vec<Dim>& grad_w_ij)
 {
     return (m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j))) * grad_w_ij;
+}
+
+/// The same from the particles' p / rho^2 (found once per particle by a pair loop).
+template <int Dim>
+inline Vec<Dim> pressure_gradient_symmetric(Real m_j, Real p_over_rho2_i, Real p_over_rho2_j,
+                                            const Vec<Dim>& grad_w_ij)
+{
+    return (m_j * (p_over_rho2_i + p_over_rho2_j)) * grad_w_ij;
 }
 
 /// Difference-form pressure-gradient pair term (zero for uniform p):
