@@ -140,8 +140,12 @@ def main():
     ap.add_argument("--steps", type=int, default=10, help="steps measured per run")
     ap.add_argument("--flow-time", type=float, default=0.05,
                     help="s, the checkpoint the in-flow runs restart from")
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", default="2",
+                    help="comma-separated thread counts of the in-flow runs (the from-rest runs "
+                         "use the first)")
     ap.add_argument("--no-rest", action="store_true", help="skip the from-rest runs")
+    ap.add_argument("--baseline", help="another isph binary (e.g. an earlier commit's): its in-flow "
+                    "runs alternate with this one's, for speed ratios measured in one invocation")
     ap.add_argument("--work", default="/tmp/isph-profile-3d",
                     help="run folders; the flow checkpoints there are reused")
     ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results", "profile-3d.json"))
@@ -150,12 +154,20 @@ def main():
     os.makedirs(args.work, exist_ok=True)
     exe = os.path.join(args.work, "isph")  # a private copy: a rebuild cannot change it
     shutil.copy2(args.isph, exe)
+    binaries = [("isph", exe)]
+    if args.baseline:
+        base_exe = os.path.join(args.work, "isph-baseline")
+        shutil.copy2(args.baseline, base_exe)
+        binaries = [("baseline", base_exe), ("isph", exe)]
     res = {"tool": "bench/profile_3d.py", "date": datetime.date.today().isoformat(),
            "git": bench.git_info(ROOT), "machine": bench.machine_info(), "case": "bench/cases/dambreak_small_3d.toml",
-           "steps_per_run": args.steps, "flow_time_s": args.flow_time, "threads": args.threads,
+           "steps_per_run": args.steps, "flow_time_s": args.flow_time,
+           "threads": [int(t) for t in args.threads.split(",")],
+           "baseline": ({"path": args.baseline,
+                         "version": bench.sh([args.baseline, "--version"])} if args.baseline else None),
            "stream": bench.stream_probe(ROOT, [1, 2]), "runs": []}
-    base = ["--threads", str(args.threads), "--quiet",
-            "--set", "output.vtk_interval=0"]
+    threads = [int(t) for t in args.threads.split(",")]
+    base = ["--quiet", "--set", "output.vtk_interval=0"]
     for label in args.sizes.split(","):
         dp = SIZES[label]
         tag = f"dp{dp:g}"
@@ -163,7 +175,8 @@ def main():
         ckpt = os.path.join(flow, "checkpoints", "latest")
         if not os.path.exists(ckpt):
             shutil.rmtree(flow, ignore_errors=True)
-            run([exe, "run", CASE, "--out", flow, *base, "--set", f"particles.spacing={dp}",
+            run([exe, "run", CASE, "--out", flow, "--threads", str(max(threads)), *base,
+                 "--set", f"particles.spacing={dp}",
                  "--set", f"case.end_time={args.flow_time}",
                  "--set", f"output.checkpoint_interval={args.flow_time}",
                  "--set", "output.checkpoint_keep=1"], f"{tag} to flow")
@@ -171,23 +184,26 @@ def main():
         # The restart runs to the checkpoint's time + (steps - 0.5) of its last step (dt only
         # shrinks slowly this early): summary.json counts the steps actually taken.
         end = args.flow_time + (args.steps - 0.5) * dt
-        out = os.path.join(args.work, f"{tag}-flow")
-        shutil.rmtree(out, ignore_errors=True)
-        shutil.copytree(flow, out)  # a restart continues its run's files
-        ckpt = os.path.join(out, "checkpoints", "latest")
-        m = run([exe, "run", CASE, "--out", out, *base, "--set", f"particles.spacing={dp}",
-                 "--set", f"case.end_time={end:.9g}", "--restart", ckpt], f"{tag} in flow")
-        rec = {"size_label_M": label, "spacing_m": dp, "state": "in flow",
-               **profile_of(out, m, args.threads)}
-        res["runs"].append(rec)
+        for t in threads:
+            for who, binary in binaries:
+                out = os.path.join(args.work, f"{tag}-flow-{t}t-{who}")
+                shutil.rmtree(out, ignore_errors=True)
+                shutil.copytree(flow, out)  # a restart continues its run's files
+                ckpt_copy = os.path.join(out, "checkpoints", "latest")
+                m = run([binary, "run", CASE, "--out", out, "--threads", str(t), *base,
+                         "--set", f"particles.spacing={dp}", "--set", f"case.end_time={end:.9g}",
+                         "--restart", ckpt_copy], f"{tag} in flow, {t} thread(s), {who}")
+                res["runs"].append({"size_label_M": label, "spacing_m": dp, "state": "in flow",
+                                    "binary": who, **profile_of(out, m, t)})
         if not args.no_rest:
             out = os.path.join(args.work, f"{tag}-rest")
             shutil.rmtree(out, ignore_errors=True)
             # max_dt = 0.002 s is the step from rest until the flow sets the CFL step.
-            m = run([exe, "run", CASE, "--out", out, *base, "--set", f"particles.spacing={dp}",
+            m = run([exe, "run", CASE, "--out", out, "--threads", str(threads[0]), *base,
+                     "--set", f"particles.spacing={dp}",
                      "--set", f"case.end_time={0.002 * (args.steps - 0.5):.9g}"], f"{tag} from rest")
             res["runs"].append({"size_label_M": label, "spacing_m": dp, "state": "from rest",
-                                **profile_of(out, m, args.threads)})
+                                "binary": "isph", **profile_of(out, m, threads[0])})
         with open(args.json, "w") as f:
             json.dump(res, f, indent=1)
     res["stream_end"] = bench.stream_probe(ROOT, [1, 2])
@@ -202,11 +218,11 @@ def render(res):
         for r in (res.get(key) or {}).get("runs", []):
             if "best_gb_s" in r:
                 best[r["threads"]] = max(best.get(r["threads"], 0), r["best_gb_s"])
-    stream = best.get(res["threads"])
+    stream = best.get(max(res["threads"]))
     L = []
-    L.append("| size | state | particles | steps | µs / particle-step | " +
+    L.append("| binary | size | state | threads | particles | steps | µs / particle-step | " +
              " | ".join(PHASES) + " | PPE its | peak RSS B / particle |")
-    L.append("|---|---|---:|---:|---:|" + "---:|" * len(PHASES) + "---:|---:|")
+    L.append("|---|---|---|---:|---:|---:|---:|" + "---:|" * len(PHASES) + "---:|---:|")
     for r in res["runs"]:
         cells = []
         for p in PHASES:
@@ -216,12 +232,13 @@ def render(res):
             cells.append(f"{ph['us_per_particle_step']:.3f} / {gb:.1f}{frac}" if gb else
                          f"{ph['us_per_particle_step']:.3f}")
         rss = r["peak_rss_bytes_per_particle"]
-        L.append(f"| {r['size_label_M']} M | {r['state']} | {r['particles']:.0f} | {r['steps']} | "
+        L.append(f"| {r.get('binary', 'isph')} | {r['size_label_M']} M | {r['state']} | {r['threads']} | {r['particles']:.0f} | {r['steps']} | "
                  f"{r['us_per_particle_step']:.3f} | " + " | ".join(cells) +
-                 f" | {r['ppe_mean_iterations']:.1f} | {rss:.0f} |" if rss else " | – |")
+                 f" | {r['ppe_mean_iterations']:.1f} | " + (f"{rss:.0f} |" if rss else "– |"))
     L.append("")
-    L.append(f"Each phase cell: µs per particle-step / lower bound of its bandwidth in GB/s (of the "
-             f"{res['threads']}-thread STREAM triad, {stream:.1f} GB/s)." if stream else "")
+    L.append(f"Each phase cell: µs per particle-step / lower bound of its bandwidth in GB/s (in "
+             f"brackets: of the {max(res['threads'])}-thread STREAM triad, {stream:.1f} GB/s)."
+             if stream else "")
     return "\n".join(L)
 
 
