@@ -146,26 +146,19 @@ public:
         }
         std::int32_t* const dst = reserve(bound);
         const Index* const binned = binned_.data();
-        // The copy in binned order if it is kept (release_binned_positions), else the points.
-        const bool copied = !binned_points_.empty();
-        const Vec<Dim>* const points = copied ? binned_points_.data() : points_.data();
+        const Vec<Dim>* const points = binned_points_.data();
         Index count = 0;
         for (int k = 0; k < runs; ++k)
             for (Index a = run_begin[static_cast<std::size_t>(k)];
                  a < run_end[static_cast<std::size_t>(k)]; ++a)
             {
                 const Index j = binned[a];
-                const Real r2 = (x - points[copied ? a : j]).squaredNorm();
+                const Real r2 = (x - points[a]).squaredNorm();
                 dst[count] = static_cast<std::int32_t>(j);
                 count += static_cast<Index>((r2 < r2max) & (j != skip));
             }
         return count;
     }
-
-    /// Frees the copy of the positions in binned order that bin() makes for the list builder
-    /// (collect_near then reads the points through the binned index): it is 24 bytes a point in
-    /// 3D, needed only while the lists are built.
-    void release_binned_positions() { binned_points_ = std::vector<Vec<Dim>>(); }
 
 private:
     Index clamp_coordinate(Real v, int d) const
@@ -183,9 +176,8 @@ private:
     std::vector<Index> cell_start_;       ///< size cell_count + 1
     std::vector<Index> binned_;           ///< point indices ordered by cell
     std::span<const Vec<Dim>> points_;    ///< the binned points (not owned)
-    /// Their positions at bin() in binned order, until release_binned_positions(): the list
-    /// builder reads its candidates contiguously instead of through binned_ (for_each_near reads
-    /// the live points_).
+    /// Their positions at bin() in binned order: the list builder reads its candidates
+    /// contiguously instead of through binned_ (for_each_near reads the live points_).
     std::vector<Vec<Dim>> binned_points_;
 };
 

@@ -143,7 +143,6 @@ template <int Dim> void IsphScheme<Dim>::update_neighbors(particles::ParticleSet
     marker_neighbors_ = neighbors::build_neighbor_list(
         grid_, std::span<const Vec<Dim>>(ps.marker.data(), us(ps.n_wall)), kernel_.support(), -1,
         std::move(marker_neighbors_));
-    grid_.release_binned_positions(); // not part of the memory peak of the solve
     // Where each marker's fluid-neighbour weights start (marker_weights_).
     const Index nf = ps.n_fluid;
     marker_weight_offsets_.assign(us(ps.n_wall) + 1, 0);
