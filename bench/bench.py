@@ -29,6 +29,7 @@ PHASES = [
     "ppe_assembly",
     "ppe_solve",
     "corrector",
+    "move",
     "measurement",
     "output",
 ]
@@ -40,6 +41,7 @@ PHASE_SHORT = {
     "ppe_assembly": "ppe asm",
     "ppe_solve": "ppe solve",
     "corrector": "corr",
+    "move": "move",
     "measurement": "meas",
     "output": "out",
 }
@@ -771,7 +773,8 @@ def render(res, results_rel):
     L.append("")
     L.append("Phases as timed inside the solver (`timing` in `summary.json`): neigh = neighbour "
              "search, dens+fs = density and free surface, markers = marker interpolation, pred = "
-             "predictor, ppe asm / ppe solve = PPE assembly / solve, corr = corrector, meas = "
+             "predictor, ppe asm / ppe solve = PPE assembly / solve, corr = corrector, move = "
+             "collision, bodies, move, shifting (in corr in results files without it), meas = "
              "measurement, out = output; other = wall time of the time loop not in any phase. "
              "Set-up before the time loop is not included (see `setup_and_exit_s` in the results file).")
     L.append("")

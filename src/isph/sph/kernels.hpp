@@ -79,6 +79,29 @@ public:
     /// neighbour, and three divisions per pair are a measurable share of them.
     Real derivative_over_r(Real r) const
     {
+        return derivative_over_r_by(r, [r](Real x) { return x / r; });
+    }
+
+    /// The same with 1 / r given (r > 0): a pair loop that finds 1 / r from a division it shares
+    /// with other factors of the pair avoids the division here.
+    Real derivative_over_r(Real r, Real inv_r) const
+    {
+        return derivative_over_r_by(r, [inv_r](Real x) { return x * inv_r; });
+    }
+
+    /// grad_i W_ij = dW/dr * r_ij / |r_ij|, with r_ij = x_i - x_j (zero at r = 0).
+    Vec<Dim> gradient(const Vec<Dim>& r_ij, Real r) const
+    {
+        if (r <= 0.0)
+            return Vec<Dim>::Zero();
+        return derivative_over_r(r) * r_ij;
+    }
+
+private:
+    /// (dW/dr) / r with `over_r(x)` = x / r where the kernel needs the division (the cubic
+    /// spline's outer part).
+    template <class OverR> Real derivative_over_r_by(Real r, OverR&& over_r) const
+    {
         if (r >= support_)
             return 0.0;
         const Real q = r * inv_h_;
@@ -91,36 +114,9 @@ public:
         if (q < 1.0)
             return norm_ * (-3.0 + 2.25 * q) * inv_h_ * inv_h_;
         const Real t = std::max(0.0, 2.0 - q);
-        return norm_ * (-0.75 * t * t) * inv_h_ / r;
+        return over_r(norm_ * (-0.75 * t * t) * inv_h_);
     }
 
-    /// The same with 1 / r given (r > 0): a pair loop that finds 1 / r from a division it shares
-    /// with other factors of the pair avoids the division here.
-    Real derivative_over_r(Real r, Real inv_r) const
-    {
-        if (r >= support_)
-            return 0.0;
-        const Real q = r * inv_h_;
-        if (type_ == KernelType::wendland_c2)
-        {
-            const Real t = std::max(0.0, 1.0 - 0.5 * q);
-            return norm_ * (-5.0 * t * t * t) * inv_h_ * inv_h_;
-        }
-        if (q < 1.0)
-            return norm_ * (-3.0 + 2.25 * q) * inv_h_ * inv_h_;
-        const Real t = std::max(0.0, 2.0 - q);
-        return norm_ * (-0.75 * t * t) * inv_h_ * inv_r;
-    }
-
-    /// grad_i W_ij = dW/dr * r_ij / |r_ij|, with r_ij = x_i - x_j (zero at r = 0).
-    Vec<Dim> gradient(const Vec<Dim>& r_ij, Real r) const
-    {
-        if (r <= 0.0)
-            return Vec<Dim>::Zero();
-        return derivative_over_r(r) * r_ij;
-    }
-
-private:
     KernelType type_;
     Real h_;
     Real inv_h_;   ///< 1 / h: the pair loops multiply by it rather than divide

@@ -83,3 +83,54 @@ TEST(Operators, PpeSourceBlendsDivergenceAndDensity)
     EXPECT_DOUBLE_EQ(sph::ppe_source(2.0, 990.0, 1000.0, 0.0, 1e-3), 1000.0 * 2.0 / 1e-3);
     EXPECT_DOUBLE_EQ(sph::ppe_source(0.0, 990.0, 1000.0, 0.5, 1e-3), 0.5 * 10.0 / 1e-6);
 }
+
+namespace
+{
+
+/// The one-division pair factors (ppe_laplacian_pair, viscous_pair, derivative_over_r(r, 1/r))
+/// against the separate functions, over pairs from just above r = 0 to past the support, both
+/// kernels, unequal densities: the same values up to the rounding of a few products, so 1e-13
+/// relative (about 500 ulp) bounds them; r = 0 gives zero, as the kernel's gradient does.
+template <int Dim> void check_one_division_pairs(sph::KernelType type)
+{
+    const double dp = 0.01, h = 1.3 * dp, eta2 = 0.01 * h * h;
+    const sph::Kernel<Dim> k(type, h);
+    const double m_j = 0.1, rho_i = 998.0, rho_j = 1003.0, rho_0 = 1000.0;
+    const double nu_i = 1e-6, nu_j = 3e-6;
+    Vec<Dim> u_ij = Vec<Dim>::LinSpaced(0.3, -0.2);
+    for (int s = 1; s <= 400; ++s)
+    {
+        Vec<Dim> r_ij = Vec<Dim>::LinSpaced(1.0, 0.4).normalized() * (s * 2.2 * h / 400);
+        const double r = r_ij.norm();
+        const Vec<Dim> g = k.gradient(r_ij, r);
+        const double f = sph::laplacian_factor<Dim>(r_ij, g, eta2);
+        const double c = sph::ppe_laplacian_coefficient(m_j, rho_i, rho_j, rho_0, f);
+        const auto pair = sph::ppe_laplacian_pair<Dim>(k, r_ij, m_j, rho_i, rho_j, rho_0, eta2);
+        const double tol = 1e-13;
+        EXPECT_LE((pair.grad_w - g).norm(), tol * (g.norm() + 1e-300)) << "r = " << r;
+        EXPECT_NEAR(pair.c, c, tol * std::abs(c)) << "r = " << r;
+        EXPECT_NEAR(k.derivative_over_r(r, 1.0 / r), k.derivative_over_r(r),
+                    tol * std::abs(k.derivative_over_r(r)));
+        const Vec<Dim> visc = sph::viscous_term<Dim>(m_j, rho_i, rho_j, nu_i, nu_j, f, u_ij);
+        const Vec<Dim> visc1 = sph::viscous_pair<Dim>(k, r_ij, m_j / rho_j, 1.0 / rho_i,
+                                                      rho_i * nu_i, rho_j * nu_j, eta2, u_ij);
+        EXPECT_LE((visc1 - visc).norm(), tol * (visc.norm() + 1e-300)) << "r = " << r;
+    }
+    const auto zero =
+        sph::ppe_laplacian_pair<Dim>(k, Vec<Dim>::Zero(), m_j, rho_i, rho_j, rho_0, eta2);
+    EXPECT_EQ(zero.c, 0.0);
+    EXPECT_EQ(zero.grad_w.norm(), 0.0);
+    EXPECT_EQ(sph::viscous_pair<Dim>(k, Vec<Dim>::Zero(), 1.0, 1.0, 1.0, 1.0, eta2, u_ij).norm(),
+              0.0);
+}
+
+} // namespace
+
+TEST(Operators, OneDivisionPairFactorsMatchTheSeparateOnes)
+{
+    for (auto type : {sph::KernelType::wendland_c2, sph::KernelType::cubic_spline})
+    {
+        check_one_division_pairs<2>(type);
+        check_one_division_pairs<3>(type);
+    }
+}
