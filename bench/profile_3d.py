@@ -5,9 +5,12 @@ test suite: it measures, nothing passes or fails.
 For each size of the 3D dam break (bench/cases/dambreak_small_3d.toml at the spacing that gives
 about 0.13 M, 1 M and 4 M fluid + wall particles) it
 
-1. runs from rest to --flow-time with a checkpoint there (kept in --work, reused when present),
-2. restarts from that checkpoint for --steps steps ("in flow") and, for comparison, runs the
-   first --steps steps from rest ("from rest"),
+1. runs from rest to --flow-time with a checkpoint there (kept in --work and reused when present,
+   whichever binary wrote it: it only fixes the flow state the measured runs start from),
+2. restarts from that checkpoint for --steps steps ("in flow") on each of --threads, and with
+   --baseline BINARY also restarts that binary from the same checkpoint, alternating with this
+   one, so that speed ratios come from one invocation; and runs the first --steps steps from rest
+   ("from rest", the first thread count),
 
 and from each restarted or short run's summary.json takes the phase times, the work counts of
 the steps (timing.work_per_step) and the PPE matrix traffic; the peak resident memory of the
@@ -37,6 +40,7 @@ entry is 4 bytes, a list offset 8, a vector 24, a scalar 8, a flag 1.
 
     /usr/bin/python3 bench/profile_3d.py                      # 0.13 M, 1 M, 4 M; about an hour
     /usr/bin/python3 bench/profile_3d.py --sizes 0.13,1       # a subset (labels of SIZES)
+    /usr/bin/python3 bench/profile_3d.py --threads 2,1 --baseline /path/to/older/isph
     /usr/bin/python3 bench/profile_3d.py --isph build/isph --steps 10 --flow-time 0.05
                                          --work /tmp/isph-profile --json FILE
 

@@ -1,7 +1,7 @@
 // The markers' weights are found once per step (IsphScheme::interpolate_markers with u^n) and
 // applied again with u* and p: the result must be the one of finding everything again, to the
 // bit, for every kind of marker (dry above the water, on the free surface, with the air point
-// near it, and wet below).
+// near it, and wet below; the test counts each kind).
 #include "isph/app/setup.hpp"
 #include "isph/io/case_file.hpp"
 #include "isph/scheme/isph_scheme.hpp"
@@ -39,6 +39,10 @@ TEST(MarkerReuse, KeptWeightsGiveTheMarkersOfAFreshInterpolation)
     const auto config = io::parse_case_string(half_tank, "marker_reuse.toml");
     auto setup = app::build_setup<2>(config);
     auto p = test::basic_parameters<2>(setup, 0.01, 0.013);
+    // On a still lattice the band of markers with an air share above 0.02 and a density above
+    // the default 0.95 rho_0 holds no marker (counted below); a lower threshold widens it, so that
+    // all four kinds of marker occur.
+    p.free_surface_threshold = 0.8;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
     const auto us = [](Index i) { return static_cast<std::size_t>(i); };
@@ -75,4 +79,29 @@ TEST(MarkerReuse, KeptWeightsGiveTheMarkersOfAFreshInterpolation)
     // Both kinds are there: markers with p = 0 given (dry, free surface) and wet ones.
     EXPECT_GT(known, 100);
     EXPECT_GT(wet, 100);
+    // And the markers whose pressure weights differ from their velocity weights, those the
+    // second call had to weigh afresh: wet (fluid share >= marker_min_support), not on the free
+    // surface by density, with an air share above marker_air_min_share. Counted by brute force
+    // over all particles, not through the scheme's lists.
+    Index air = 0, surface = 0;
+    for (Index k = 0; k < ps.n_wall; ++k)
+    {
+        double fluid_share = 0, share = 0, density = 0;
+        for (Index j = 0; j < ps.size(); ++j)
+        {
+            const double w = scheme.kernel().value((ps.position[us(j)] - ps.marker[us(k)]).norm());
+            const double v = ps.mass[us(j)] / ps.density[us(j)];
+            share += v * w;
+            fluid_share += j < ps.n_fluid ? v * w : 0.0;
+            density += ps.mass[us(j)] * w;
+        }
+        if (fluid_share < p.marker_min_support)
+            continue;
+        if (density < p.free_surface_threshold * p.rho_0)
+            ++surface;
+        else if (1.0 - share > p.marker_air_min_share)
+            ++air;
+    }
+    EXPECT_GT(surface, 0);
+    EXPECT_GT(air, 0);
 }
