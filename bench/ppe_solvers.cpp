@@ -5,6 +5,10 @@
 //
 //   ppe_solvers [--repeat N] [--no-warm] [--method bicgstab|gmres] [--only SOLVER]... FILE...
 //   ppe_solvers --amg-profile FILE...   isph's AMG hierarchy: levels, complexity, set-up parts
+//   ppe_solvers --spectral-radius FILE...   the rho(D^-1 A) each level's prolongator is smoothed
+//   with
+//   --amg-strength S, --amg-weight W, --amg-truncation T, --amg-sweeps PRE POST,
+//   --amg-rho-iterations K: isph's AMG with other settings than AmgOptions' defaults
 //
 // isph's preconditioners are run from the warm start stored in the file (the previous step's
 // pressure, as in the run) and from zero; the library candidates from zero (ViennaCL 1.7.1's
@@ -17,8 +21,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
-#include <cstdlib> // std::atoi
+#include <cstdlib> // std::atoi, std::atof
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -74,6 +79,9 @@ void print(const std::string& file, const linsolve::LinearSystem& s, const std::
 
 /// Krylov method of isph's own solvers (--method).
 std::string krylov_method = "bicgstab";
+/// Settings of isph's AMG (--amg-strength, --amg-weight, --amg-truncation, --amg-sweeps): the
+/// defaults of AmgOptions unless given.
+linsolve::AmgOptions amg_options;
 
 Result run_isph(const linsolve::LinearSystem& s, const std::string& preconditioner, bool warm)
 {
@@ -82,7 +90,16 @@ Result run_isph(const linsolve::LinearSystem& s, const std::string& precondition
     control.method = krylov_method;
     std::vector<Real> x = warm ? s.x0 : std::vector<Real>(s.b.size(), 0.0);
     const double t0 = now();
-    const auto report = linsolve::solve(s.a, s.b, x, control);
+    linsolve::SolverReport report;
+    if (preconditioner == "amg") // built here, so that --amg-* reach it
+    {
+        const linsolve::AmgHierarchy amg(s.a, amg_options);
+        const double built = now() - t0;
+        report = linsolve::solve(s.a, s.b, x, control, amg);
+        report.setup_seconds = built;
+    }
+    else
+        report = linsolve::solve(s.a, s.b, x, control);
     const double total = now() - t0;
     return {report.iterations,     report.setup_seconds, total - report.setup_seconds,
             report.final_residual, report.converged,     report.initial_residual};
@@ -284,6 +301,7 @@ int main(int argc, char** argv)
     int repeat = 1;
     bool warm = true;
     bool profile = false;
+    bool spectral = false;
     std::vector<std::string> only;
     std::vector<std::string> files;
     for (int i = 1; i < argc; ++i)
@@ -295,6 +313,21 @@ int main(int argc, char** argv)
             repeat = std::max(1, std::atoi(argv[++i]));
         else if (arg == "--amg-profile")
             profile = true;
+        else if (arg == "--amg-strength" && i + 1 < argc)
+            amg_options.strength = std::atof(argv[++i]);
+        else if (arg == "--amg-weight" && i + 1 < argc)
+            amg_options.prolongation_weight = std::atof(argv[++i]);
+        else if (arg == "--amg-truncation" && i + 1 < argc)
+            amg_options.truncation = std::atof(argv[++i]);
+        else if (arg == "--amg-sweeps" && i + 2 < argc)
+        {
+            amg_options.pre_sweeps = std::atoi(argv[++i]);
+            amg_options.post_sweeps = std::atoi(argv[++i]);
+        }
+        else if (arg == "--amg-rho-iterations" && i + 1 < argc)
+            amg_options.spectral_radius_iterations = std::atoi(argv[++i]);
+        else if (arg == "--spectral-radius")
+            spectral = true;
         else if (arg == "--no-warm")
             warm = false;
         else if (arg == "--only" && i + 1 < argc)
@@ -303,7 +336,9 @@ int main(int argc, char** argv)
         {
             std::fprintf(arg.starts_with("-h") || arg == "--help" ? stdout : stderr,
                          "usage: ppe_solvers [--method bicgstab|gmres] [--repeat N] [--no-warm] "
-                         "[--only NAME]... [--amg-profile] SYSTEM.bin...\n"
+                         "[--only NAME]... [--amg-profile] [--spectral-radius]\n"
+                         "  [--amg-strength S] [--amg-weight W] [--amg-truncation T]\n"
+                         "  [--amg-sweeps PRE POST] [--amg-rho-iterations K] SYSTEM.bin...\n"
                          "  SYSTEM.bin: PPE systems dumped by isph run with ISPH_DUMP_PPE=DIR\n");
             return arg == "-h" || arg == "--help" ? 0 : 2;
         }
@@ -329,10 +364,21 @@ int main(int argc, char** argv)
             std::fprintf(stderr, "ppe_solvers: %s\n", e.what());
             return 2;
         }
+        if (spectral)
+        {
+            // The estimate each level's prolongator is smoothed with (--amg-rho-iterations).
+            const linsolve::AmgHierarchy amg(s.a, amg_options);
+            std::string rho;
+            for (int k = 0; k + 1 < amg.levels(); ++k)
+                rho +=
+                    fmt::format("{}{:.4f}", k == 0 ? "" : ", ", amg.smoothing_spectral_radius(k));
+            std::printf("{\"file\": \"%s\", \"rho_dinv_a\": [%s]}\n", file.c_str(), rho.c_str());
+            continue;
+        }
         if (profile)
         {
             const double t0 = now();
-            const linsolve::AmgHierarchy amg(s.a);
+            const linsolve::AmgHierarchy amg(s.a, amg_options);
             const double total = now() - t0;
             const auto& t = amg.setup_times();
             std::string rows;

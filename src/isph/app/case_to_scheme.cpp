@@ -61,6 +61,7 @@ scheme::SchemeParameters<Dim> parameters_of(const io::CaseConfig& c, const Setup
     p.solver.max_iterations = c.max_iterations;
     p.amg_reuse_steps = c.amg_reuse_steps;
     p.amg_reuse_slack = c.amg_reuse_slack;
+    p.solver.amg_spectral_radius_steps = c.amg_spectral_radius_steps;
     p.single_precision_matrix = c.matrix_precision == "single";
     p.domain_lo = s.domain_lo;
     p.domain_hi = s.domain_hi;

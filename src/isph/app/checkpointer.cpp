@@ -249,7 +249,8 @@ void Checkpointer<Dim>::restore(const std::string& where, const RunParts<Dim>& r
                 io::restart_hash(config_) + " against " + c.header.case_hash +
                 "); only case.end_time, output.vtk_interval, output.write_markers, "
                 "output.checkpoint_*, time.dt, time.cfl, time.max_dt, time.min_dt, "
-                "ppe.max_iterations, ppe.amg_reuse_steps, ppe.amg_reuse_slack, ppe.backend, "
+                "ppe.max_iterations, ppe.amg_reuse_steps, ppe.amg_reuse_slack, "
+                "ppe.amg_spectral_radius_steps, ppe.backend, "
                 "ppe.petsc_* and checks.* "
                 "may change on a restart (docs/running.md)" +
                 (keys.empty() ? std::string() : "; keys that differ (checkpoint -> case):" + keys));

@@ -212,6 +212,9 @@ struct CaseConfig
     /// amg: a kept hierarchy is rebuilt after a solve that took more than this many iterations
     /// above the solve that built it
     int amg_reuse_slack = 4;
+    /// amg: Arnoldi steps estimating the spectral radius the prolongator is smoothed with (0: the
+    /// Gershgorin bound)
+    int amg_spectral_radius_steps = 12;
     /// "builtin" | "petsc": who solves the PPE (petsc: only in isph_petsc, docs/cluster.md)
     std::string ppe_backend = "builtin";
     std::string petsc_ksp = "bcgs"; ///< PETSc KSPType of the petsc backend

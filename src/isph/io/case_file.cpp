@@ -1213,9 +1213,9 @@ CaseConfig build_config(const toml::table& root, const std::string& file)
 
     // [ppe]
     const Table pp = section(r, root, "ppe");
-    for (const char* k :
-         {"relaxation", "free_surface_threshold", "tolerance", "max_iterations", "solver",
-          "preconditioner", "amg_reuse_steps", "amg_reuse_slack", "matrix_precision", "backend"})
+    for (const char* k : {"relaxation", "free_surface_threshold", "tolerance", "max_iterations",
+                          "solver", "preconditioner", "amg_reuse_steps", "amg_reuse_slack",
+                          "amg_spectral_radius_steps", "matrix_precision", "backend"})
         read(pp, c, k);
     if (c.ppe_backend == "petsc" && !build::petsc_backend())
         r.fail(pp.get("backend"), pp.key("backend"),
@@ -1909,6 +1909,7 @@ std::string restart_case_toml(const CaseConfig& config)
     // The AMG hierarchy's reuse changes the pressure only within the solver's tolerance.
     c.amg_reuse_steps = CaseConfig{}.amg_reuse_steps;
     c.amg_reuse_slack = CaseConfig{}.amg_reuse_slack;
+    c.amg_spectral_radius_steps = CaseConfig{}.amg_spectral_radius_steps;
     // So does the solver's backend (a run may continue on a cluster with PETSc).
     c.ppe_backend = CaseConfig{}.ppe_backend;
     c.petsc_ksp = CaseConfig{}.petsc_ksp;

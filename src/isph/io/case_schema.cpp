@@ -469,6 +469,20 @@ std::vector<Key> make_keys()
                 "rebuilds at the first extra iteration, a large value leaves it to "
                 "`amg_reuse_steps`. Changes the pressure only within `tolerance`; may change on "
                 "a restart"},
+        {.table = "ppe",
+         .key = "amg_spectral_radius_steps",
+         .type = Type::integer,
+         .def = def(12),
+         .min = 0,
+         .max = 200,
+         .bind = bind<&C::amg_spectral_radius_steps>(),
+         .resolved = R::unless_default,
+         .written_last = true,
+         .doc = "with `\"amg\"`: Arnoldi steps estimating each level's spectral radius rho of "
+                "D^-1 A, the smoothed prolongator's omega = (4/3) / rho (docs/linsolve.md, "
+                "\"AMG\"); 0 takes rho's Gershgorin bound, which on SPH stencils lies far above "
+                "rho and costs BiCGSTAB iterations. Changes the pressure only within "
+                "`tolerance`; may change on a restart"},
         // The backend keys are written only where they differ from their defaults: the hash of
         // a case that does not use them does not depend on them.
         {.table = "ppe",

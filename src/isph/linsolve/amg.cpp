@@ -8,6 +8,8 @@
 #include "isph/core/block_buffer.hpp"
 #include "isph/core/error.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -391,12 +393,8 @@ Index aggregate(const StrengthGraph& g, std::vector<Index>& agg)
     return count;
 }
 
-/// Smoothed prolongator P = (I - omega D^-1 A) P0, P0 the aggregate indicator (rows of
-/// isolated nodes of P0 are empty). omega = weight / (Gershgorin bound of D^-1 A).
-template <class Matrix>
-CsrMatrix smoothed_prolongator(const Matrix& a, const std::vector<Real>& inv_diag,
-                               const std::vector<Index>& agg, Index aggregates, Real weight,
-                               Real tau)
+/// Gershgorin bound of the spectral radius of D^-1 A: max_i sum_j |a_ij| / |a_ii|.
+template <class Matrix> Real gershgorin_bound(const Matrix& a, const std::vector<Real>& inv_diag)
 {
     Real rho = 0; // a maximum: the same for any order of evaluation
 #pragma omp parallel for schedule(static)                                                          \
@@ -410,6 +408,105 @@ CsrMatrix smoothed_prolongator(const Matrix& a, const std::vector<Real>& inv_dia
                 sum += std::abs(a.values[us(p)]);
         rho = std::max(rho, sum * std::abs(inv_diag[us(i)]));
     }
+    return rho;
+}
+
+/// Sum of f(i) over [0, n) in fixed blocks of rows, each summed in row order, the blocks' sums
+/// then added in block order: the same bits for any thread count.
+template <class F> Real deterministic_sum(Index n, Index work, F&& f)
+{
+    constexpr Index block = 4096;
+    const Index blocks = (n + block - 1) / block;
+    std::vector<Real> partial(us(blocks), 0.0);
+#pragma omp parallel for schedule(static) if (work >= parallel_min_work())
+    for (Index q = 0; q < blocks; ++q)
+    {
+        Real sum = 0;
+        for (Index i = q * block; i < std::min(n, (q + 1) * block); ++i)
+            sum += f(i);
+        partial[us(q)] = sum;
+    }
+    Real total = 0;
+    for (const Real v : partial)
+        total += v;
+    return total;
+}
+
+/// Estimate of the spectral radius of D^-1 A: the largest modulus of the Ritz values of
+/// `steps` Arnoldi steps (modified Gram-Schmidt) from a fixed start vector with every entry
+/// non-zero (a hash of the row index in [0.5, 1.5) with alternating sign, so that both smooth and
+/// oscillating modes are in it). Arnoldi rather than the power method: on the PPE matrices the
+/// power iterate is still 5 % low after 30 products (1.53 against 1.60 on a 3D system of 0.8 M
+/// rows), Arnoldi's largest Ritz value is within ~1 % after 12 (docs/linsolve.md, "AMG"). Capped
+/// by the Gershgorin bound. Same bits for any thread count (row-wise products, deterministic_sum;
+/// the small Hessenberg problem is solved on the calling thread).
+template <class Matrix>
+Real arnoldi_spectral_radius(const Matrix& a, const std::vector<Real>& inv_diag, int steps,
+                             Real bound)
+{
+    const Index n = a.rows;
+    const int m = static_cast<int>(std::min<Index>(steps, n));
+    if (m <= 0)
+        return bound;
+    auto dot = [&](const std::vector<Real>& x, const std::vector<Real>& y)
+    { return deterministic_sum(n, n, [&](Index i) { return x[us(i)] * y[us(i)]; }); };
+    std::vector<std::vector<Real>> basis(us(m) + 1);
+    basis[0].resize(us(n));
+    for (Index i = 0; i < n; ++i)
+    {
+        const auto hash = (static_cast<std::uint64_t>(i) * 2654435761u) % 1024u;
+        basis[0][us(i)] = (0.5 + static_cast<Real>(hash) / 1024.0) * ((i & 1) != 0 ? -1.0 : 1.0);
+    }
+    const Real start = std::sqrt(dot(basis[0], basis[0]));
+    for (auto& v : basis[0])
+        v /= start;
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m + 1, m);
+    int done = 0;
+    for (int k = 0; k < m; ++k)
+    {
+        auto& w = basis[us(k) + 1];
+        w.resize(us(n));
+        const auto& v = basis[us(k)];
+#pragma omp parallel for schedule(static) if (a.nonzeros() >= parallel_min_work())
+        for (Index i = 0; i < n; ++i)
+        {
+            Real sum = 0;
+            for (Index p = a.offsets[us(i)]; p < a.offsets[us(i) + 1]; ++p)
+                sum += static_cast<Real>(a.values[us(p)]) * v[us(a.cols[us(p)])];
+            w[us(i)] = inv_diag[us(i)] * sum;
+        }
+        for (int j = 0; j <= k; ++j)
+        {
+            const Real hjk = dot(w, basis[us(j)]);
+            h(j, k) = hjk;
+            const auto& vj = basis[us(j)];
+            for_each_index(n, [&](Index i) { w[us(i)] -= hjk * vj[us(i)]; });
+        }
+        const Real norm = std::sqrt(dot(w, w));
+        h(k + 1, k) = norm;
+        done = k + 1;
+        if (!(norm > 1e-12 * std::abs(h(k, k))) || !std::isfinite(norm))
+            break; // an invariant subspace: its Ritz values are eigenvalues
+        for_each_index(n, [&](Index i) { w[us(i)] /= norm; });
+    }
+    const Eigen::MatrixXd square = h.topLeftCorner(done, done);
+    const Eigen::EigenSolver<Eigen::MatrixXd> ritz(square, false);
+    if (ritz.info() != Eigen::Success)
+        return bound;
+    const Real rho = ritz.eigenvalues().cwiseAbs().maxCoeff();
+    // The eigenvalues of D^-1 A average tr(D^-1 A) / n = 1 (unit diagonal), so rho >= 1: a
+    // smaller estimate (a start vector nearly orthogonal to the top modes) is raised to 1.
+    return std::isfinite(rho) ? std::clamp(rho, std::min<Real>(1, bound), bound) : bound;
+}
+
+/// Smoothed prolongator P = (I - omega D^-1 A) P0, P0 the aggregate indicator (rows of
+/// isolated nodes of P0 are empty). omega = weight / rho, rho the spectral radius of D^-1 A (an
+/// estimate: arnoldi_spectral_radius, or the Gershgorin bound).
+template <class Matrix>
+CsrMatrix smoothed_prolongator(const Matrix& a, const std::vector<Real>& inv_diag,
+                               const std::vector<Index>& agg, Index aggregates, Real weight,
+                               Real tau, Real rho)
+{
     const Real omega = rho > 0 ? weight / rho : 0;
     return build_rows(a.rows, aggregates, a.nonzeros(),
                       [&](Index i, RowScratch& s)
@@ -649,11 +746,21 @@ AmgHierarchy::AmgHierarchy(CsrMatrixRef a, const AmgOptions& options)
         times_.aggregation += seconds_since(clock);
         if (aggregates == 0 || aggregates > n - n / 10) // no coarsening left
             break;
+        l.smoothing_rho = l.a->visit(
+            [&](const auto& m)
+            {
+                const Real bound = gershgorin_bound(m, l.inv_diag);
+                return options_.spectral_radius_iterations > 0
+                           ? arnoldi_spectral_radius(m, l.inv_diag,
+                                                     options_.spectral_radius_iterations, bound)
+                           : bound;
+            });
         l.p = l.a->visit(
             [&](const auto& m)
             {
                 return smoothed_prolongator(m, l.inv_diag, agg, aggregates,
-                                            options_.prolongation_weight, options_.truncation);
+                                            options_.prolongation_weight, options_.truncation,
+                                            l.smoothing_rho);
             });
         l.r = transpose(l.p);
         times_.prolongator += seconds_since(clock);

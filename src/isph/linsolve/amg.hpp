@@ -41,8 +41,14 @@ struct AmgOptions
     /// then symmetrised.
     Real strength = 0.25;
     /// Prolongator smoothing P = (I - omega D^-1 A) P0 with omega = prolongation_weight / rho,
-    /// rho the Gershgorin bound of D^-1 A (4/3 is the classical choice, Vanek et al. 1996).
+    /// rho the spectral radius of D^-1 A (4/3 is the classical choice, Vanek et al. 1996).
     Real prolongation_weight = 4.0 / 3.0;
+    /// rho is estimated on each level by this many Arnoldi steps (the largest Ritz value,
+    /// capped by the Gershgorin bound); 0 takes the Gershgorin bound itself, max_i sum_j |a_ij| /
+    /// |a_ii|, which on the PPE's dense SPH stencils lies far above rho (2.3-3.6 against 1.6 on
+    /// 3D systems, set by a few wall rows) and under-smooths P: BiCGSTAB then takes 1.4x the
+    /// iterations (docs/linsolve.md, "AMG").
+    int spectral_radius_iterations = 12;
     /// Prolongator truncation: entries of a row of P below this times the row's largest |p_ij|
     /// are dropped and the rest rescaled to keep the row sum (0 keeps P whole).
     Real truncation = 0.1;
@@ -156,6 +162,13 @@ public:
         const Level& l = level_with_matrix(k);
         return l.a->nonzeros() >= parallel_min_work() && sweep_pays_in_parallel(l);
     }
+    /// The spectral radius estimate of D^-1 A that level k's prolongator was smoothed with
+    /// (AmgOptions::spectral_radius_iterations; 0 where it was not built here). For tests and
+    /// diagnostics.
+    Real smoothing_spectral_radius(int k) const
+    {
+        return levels_.at(static_cast<std::size_t>(k)).smoothing_rho;
+    }
     /// Rows of each level, finest first.
     std::vector<Index> level_rows() const;
     /// Sum of the non-zeros of all levels over those of A.
@@ -181,6 +194,9 @@ private:
         std::vector<Index> remote_offsets;
         std::vector<ColumnIndex> remote_lines;
         CsrMatrix p; ///< prolongation to this level from the next coarser
+        /// The rho of D^-1 A its prolongator was smoothed with (0 on the coarsest level and on
+        /// a hierarchy restored from AmgState, which keeps P itself).
+        Real smoothing_rho = 0;
         CsrMatrix r; ///< restriction P^T
         mutable std::vector<Real> x, b, res;
     };

@@ -57,7 +57,9 @@ SolverReport ReusingAmgSolver::solve(const PressureSystem& system, std::vector<R
     auto build = [&]
     {
         amg_.reset(); // free the old hierarchy before the new one is built
-        amg_ = std::make_unique<AmgHierarchy>(a);
+        AmgOptions options;
+        options.spectral_radius_iterations = control_.amg_spectral_radius_steps;
+        amg_ = std::make_unique<AmgHierarchy>(a, options);
         age_ = 0;
     };
     if (fresh)

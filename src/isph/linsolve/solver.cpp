@@ -311,7 +311,7 @@ class Preconditioner
 public:
     /// Builds M from A (A already validated by check_system). symmetric: M must be symmetric
     /// for a symmetric A (CG), so the AMG takes one sweep on each side of its coarse correction.
-    Preconditioner(PreconditionerKind kind, CsrMatrixRef a, bool symmetric)
+    Preconditioner(PreconditionerKind kind, CsrMatrixRef a, bool symmetric, int rho_steps)
         : kind_(kind), n_(a.rows())
     {
         if (kind_ == PreconditionerKind::jacobi)
@@ -321,6 +321,7 @@ public:
         else if (kind_ == PreconditionerKind::amg)
         {
             AmgOptions options;
+            options.spectral_radius_iterations = rho_steps;
             if (symmetric)
                 options.pre_sweeps = options.post_sweeps = 1;
             amg_ = std::make_unique<AmgHierarchy>(a, options);
@@ -908,7 +909,8 @@ SolverReport solve_with(CsrMatrixRef a, std::span<const Real> b, std::span<Real>
     {
         const auto start = std::chrono::steady_clock::now();
         const Preconditioner m =
-            amg ? Preconditioner(*amg) : Preconditioner(kind, a, method == Method::cg);
+            amg ? Preconditioner(*amg)
+                : Preconditioner(kind, a, method == Method::cg, control.amg_spectral_radius_steps);
         report.setup_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         Krylov k{a, b, x, r, m, reducer, target, control.max_iterations, traffic};

@@ -18,6 +18,9 @@ struct SolverControl
     std::string preconditioner = "amg"; ///< "none" | "jacobi" | "ilu0" | "amg"
     Real tolerance = 1e-8;              ///< stop when ||b - A x|| <= tolerance * ||b||
     int max_iterations = 2000;
+    /// amg: Arnoldi steps estimating each level's spectral radius of D^-1 A for the smoothed
+    /// prolongator (AmgOptions::spectral_radius_iterations; 0: the Gershgorin bound)
+    int amg_spectral_radius_steps = AmgOptions{}.spectral_radius_iterations;
 };
 
 /// What happened. Logged every step and written to series.csv by the caller.

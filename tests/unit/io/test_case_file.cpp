@@ -530,6 +530,7 @@ side = "inside"
     EXPECT_EQ(c.preconditioner, "amg");
     EXPECT_EQ(c.amg_reuse_steps, 16);
     EXPECT_EQ(c.amg_reuse_slack, 4);
+    EXPECT_EQ(c.amg_spectral_radius_steps, 12);
     EXPECT_EQ(c.wall_layers, 3);
     EXPECT_TRUE(c.gauges.empty());
     EXPECT_TRUE(c.probes.empty());
@@ -677,6 +678,14 @@ TEST(CaseFileError, OutOfRange)
         const InputError e = error_of(text);
         expect_located(e, line_of(text, "amg_reuse_slack = -1"), "ppe.amg_reuse_slack");
         EXPECT_TRUE(has(e, "[0, 1000]")) << e.what();
+    }
+    {
+        const std::string text = replace(dambreak, "max_iterations = 2000",
+                                         "max_iterations = 2000\namg_spectral_radius_steps = 201");
+        const InputError e = error_of(text);
+        expect_located(e, line_of(text, "amg_spectral_radius_steps = 201"),
+                       "ppe.amg_spectral_radius_steps");
+        EXPECT_TRUE(has(e, "[0, 200]")) << e.what();
     }
     {
         const std::string text = replace(dambreak, "end_time = 1.0", "end_time = 0.0");
@@ -1166,6 +1175,12 @@ TEST(CaseFileResolved, HashIsStableAndChangesWithValues)
     EXPECT_EQ(slack.amg_reuse_slack, 0);
     EXPECT_NE(h, isph::io::case_hash(slack));
     EXPECT_EQ(isph::io::restart_hash(a), isph::io::restart_hash(slack));
+    // So may ppe.amg_spectral_radius_steps: it shapes the preconditioner, not the system.
+    const CaseConfig rho =
+        parse_case_string(dambreak, "case.toml", {"ppe.amg_spectral_radius_steps=0"});
+    EXPECT_EQ(rho.amg_spectral_radius_steps, 0);
+    EXPECT_NE(h, isph::io::case_hash(rho));
+    EXPECT_EQ(isph::io::restart_hash(a), isph::io::restart_hash(rho));
 }
 
 } // namespace

@@ -279,6 +279,7 @@ TEST(CaseSchema, ResolvedCaseNamesEveryKeyOfAFullCase)
                                        "ppe.relaxation_full_support=true",
                                        "ppe.amg_reuse_steps=3",
                                        "ppe.amg_reuse_slack=1",
+                                       "ppe.amg_spectral_radius_steps=0",
                                        "shifting.enabled=true",
                                        "fluid_region[0].velocity=[1, 0, 0]",
                                        "fluid_region[0].around_obstacles=true",

@@ -225,8 +225,10 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
         }
     isph::linsolve::AmgOptions whole;
     whole.truncation = 0;
+    // A threshold that drops entries of this stencil's P (with omega from the estimated rho its
+    // smallest entries lie above the default 0.1 of the row's largest).
     isph::linsolve::AmgOptions truncated;
-    truncated.truncation = 0.1;
+    truncated.truncation = 0.3;
     const isph::linsolve::AmgHierarchy h0(a, whole), h1(a, truncated);
     ASSERT_GE(h1.levels(), 2);
     const CsrMatrix& coarse = *h1.level_operator(1).as_double();
@@ -244,6 +246,81 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
     EXPECT_LE(worst, 1e-12 * scale) << "coarse row sums with truncation";
     EXPECT_LE(h1.operator_complexity(), h0.operator_complexity());
     EXPECT_LT(h1.level_operator(1).nonzeros(), h0.level_operator(1).nonzeros());
+}
+
+/// Graph Laplacian of the periodic m x m grid with the dense stencil w(d) = exp(-|d|^2), |dx|,
+/// |dy| <= 2 (24 neighbours, weights falling off like the SPH Laplacian's): zero row sums, so the
+/// Gershgorin bound of D^-1 A is exactly 2, while its spectrum is the stencil's symbol,
+/// 1 - sum_d w(d) cos(theta . d) / sum_d w(d) at theta = 2 pi (p, q) / m.
+CsrMatrix periodic_dense_laplacian(Index m)
+{
+    CsrMatrix a;
+    a.rows = a.columns = m * m;
+    for (Index y = 0; y < m; ++y)
+        for (Index x = 0; x < m; ++x)
+        {
+            Real diagonal = 0;
+            std::vector<std::pair<Index, Real>> row;
+            for (Index dy = -2; dy <= 2; ++dy)
+                for (Index dx = -2; dx <= 2; ++dx)
+                {
+                    if (dx == 0 && dy == 0)
+                        continue;
+                    const Index xx = (x + dx + m) % m, yy = (y + dy + m) % m;
+                    const Real w = std::exp(-static_cast<Real>(dx * dx + dy * dy));
+                    row.emplace_back(yy * m + xx, -w);
+                    diagonal += w;
+                }
+            a.cols.push_back(y * m + x); // diagonal first, as the PPE stores it
+            a.values.push_back(diagonal);
+            for (const auto& [c, v] : row)
+            {
+                a.cols.push_back(c);
+                a.values.push_back(v);
+            }
+            a.offsets.push_back(static_cast<Index>(a.cols.size()));
+        }
+    return a;
+}
+
+// The prolongator is smoothed with omega = (4/3) / rho(D^-1 A) (Vanek, Mandel & Brezina 1996).
+// On a dense stencil the Gershgorin bound (2 here) lies far above rho, so the hierarchy estimates
+// rho by Arnoldi steps. Against the symbol's exact maximum: the matrix is symmetric with a
+// constant diagonal, so D^-1 A is symmetric and its Ritz values lie inside its spectrum (the
+// estimate cannot exceed rho); 12 steps must come within 2 % below it (an omega 2 % high is
+// inside the flat part of the optimum: the replayed 3D PPE systems take the same iterations
+// for weights within +-10 % of 4/3, docs/linsolve.md).
+TEST(Amg, SpectralRadiusEstimateMatchesTheStencilsSymbol)
+{
+    const Index m = 64;
+    const CsrMatrix a = periodic_dense_laplacian(m);
+    Real rho = 0, weights = 0;
+    for (Index dy = -2; dy <= 2; ++dy)
+        for (Index dx = -2; dx <= 2; ++dx)
+            if (dx != 0 || dy != 0)
+                weights += std::exp(-static_cast<Real>(dx * dx + dy * dy));
+    for (Index p = 0; p < m; ++p)
+        for (Index q = 0; q < m; ++q)
+        {
+            Real symbol = 0;
+            for (Index dy = -2; dy <= 2; ++dy)
+                for (Index dx = -2; dx <= 2; ++dx)
+                    if (dx != 0 || dy != 0)
+                        symbol += std::exp(-static_cast<Real>(dx * dx + dy * dy)) *
+                                  std::cos(2 * M_PI * static_cast<Real>(p * dx + q * dy) /
+                                           static_cast<Real>(m));
+            rho = std::max(rho, 1 - symbol / weights);
+        }
+    ASSERT_LT(rho, 1.9) << "the stencil must be one whose Gershgorin bound is loose";
+    const isph::linsolve::AmgHierarchy amg(a);
+    ASSERT_GE(amg.levels(), 2);
+    const Real estimate = amg.smoothing_spectral_radius(0);
+    std::printf("rho(D^-1 A): estimate %.5f, exact %.5f, Gershgorin bound 2\n", estimate, rho);
+    EXPECT_LE(estimate, rho * (1 + 1e-12));
+    EXPECT_GE(estimate, 0.98 * rho);
+    isph::linsolve::AmgOptions gershgorin;
+    gershgorin.spectral_radius_iterations = 0;
+    EXPECT_DOUBLE_EQ(isph::linsolve::AmgHierarchy(a, gershgorin).smoothing_spectral_radius(0), 2.0);
 }
 
 TEST(Amg, MatrixWithoutOffDiagonalsIsSolvedExactly)

@@ -64,6 +64,10 @@ std::vector<Solve> solves(int reuse_steps, int reuse_slack, int steps)
     p.kernel = sph::KernelType::wendland_c2;
     p.alpha_relax = 0.01;
     p.relaxation_full_support_only = true;
+    // Prolongators smoothed with rho's Gershgorin bound: with the Arnoldi estimate (the default)
+    // a refreshed hierarchy keeps its fresh iteration count through this sequence, and the slack
+    // would never be taken.
+    p.solver.amg_spectral_radius_steps = 0;
     scheme::IsphScheme<2> scheme(p, setup.bodies);
     auto& ps = setup.ps;
     for (auto& m : ps.mass)
