@@ -78,6 +78,9 @@ def run_member(isph, case, out, spacing, cfl, seed, threads, end_time, extra, pi
             return {"error": f"exit {r.returncode}: {r.stderr.strip().splitlines()[-1:]}",
                     "wall_s": time.time() - start}
     s = json.load(open(summary))
+    if s.get("status") != "completed":  # an aborted member's record is shorter: not averaged
+        return {"error": f"status {s.get('status')}: {s.get('status_reason', '')}",
+                "end_time_s": s.get("end_time")}
     g = next(iter(s["gauges"].values()))
     name, f = next(iter(s["forces"].items()))
     forces = read_csv(os.path.join(out, "forces.csv"))

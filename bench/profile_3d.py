@@ -5,11 +5,13 @@ test suite: it measures, nothing passes or fails.
 For each size of the 3D dam break (bench/cases/dambreak_small_3d.toml at the spacing that gives
 about 0.13 M, 1 M and 4 M fluid + wall particles) it
 
-1. runs from rest to --flow-time with a checkpoint there (kept in --work and reused when present,
-   whichever binary wrote it: it only fixes the flow state the measured runs start from),
+1. runs each binary from rest to --flow-time with a checkpoint there (kept in --work per build,
+   by its version string, and reused when present: a checkpoint holds the kept AMG hierarchy,
+   which the restart reuses for up to ppe.amg_reuse_steps solves, so each build must start from
+   its own),
 2. restarts from that checkpoint for --steps steps ("in flow") on each of --threads, and with
-   --baseline BINARY also restarts that binary from the same checkpoint, alternating with this
-   one, so that speed ratios come from one invocation; and runs the first --steps steps from rest
+   --baseline BINARY also restarts that binary from its checkpoint, alternating with this one,
+   so that speed ratios come from one invocation; and runs the first --steps steps from rest
    ("from rest", the first thread count),
 
 and from each restarted or short run's summary.json takes the phase times, the work counts of
@@ -51,6 +53,7 @@ import argparse
 import datetime
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -175,21 +178,28 @@ def main():
     for label in args.sizes.split(","):
         dp = SIZES[label]
         tag = f"dp{dp:g}"
-        flow = os.path.join(args.work, f"{tag}-to-flow")
-        ckpt = os.path.join(flow, "checkpoints", "latest")
-        if not os.path.exists(ckpt):
-            shutil.rmtree(flow, ignore_errors=True)
-            run([exe, "run", CASE, "--out", flow, "--threads", str(max(threads)), *base,
-                 "--set", f"particles.spacing={dp}",
-                 "--set", f"case.end_time={args.flow_time}",
-                 "--set", f"output.checkpoint_interval={args.flow_time}",
-                 "--set", "output.checkpoint_keep=1"], f"{tag} to flow")
-        dt = last_dt(os.path.join(flow, "series.csv"))
-        # The restart runs to the checkpoint's time + (steps - 0.5) of its last step (dt only
-        # shrinks slowly this early): summary.json counts the steps actually taken.
-        end = args.flow_time + (args.steps - 0.5) * dt
+        # Each binary restarts from its own run's state: a checkpoint holds the kept AMG
+        # hierarchy, which a restart reuses for up to ppe.amg_reuse_steps solves, so another
+        # build's checkpoint would measure that build's preconditioner. Kept per build (the
+        # version string) and reused by later invocations.
+        flows = {}
+        for who, binary in binaries:
+            build = re.sub(r"[^A-Za-z0-9.]+", "_", bench.sh([binary, "--version"]).strip()).strip("_")
+            flow = os.path.join(args.work, f"{tag}-to-flow-{build}")
+            if not os.path.exists(os.path.join(flow, "checkpoints", "latest")):
+                shutil.rmtree(flow, ignore_errors=True)
+                run([binary, "run", CASE, "--out", flow, "--threads", str(max(threads)), *base,
+                     "--set", f"particles.spacing={dp}",
+                     "--set", f"case.end_time={args.flow_time}",
+                     "--set", f"output.checkpoint_interval={args.flow_time}",
+                     "--set", "output.checkpoint_keep=1"], f"{tag} to flow, {who}")
+            flows[who] = flow
         for t in threads:
             for who, binary in binaries:
+                flow = flows[who]
+                # The restart runs to the checkpoint's time + (steps - 0.5) of its last step (dt
+                # only shrinks slowly this early): summary.json counts the steps actually taken.
+                end = args.flow_time + (args.steps - 0.5) * last_dt(os.path.join(flow, "series.csv"))
                 out = os.path.join(args.work, f"{tag}-flow-{t}t-{who}")
                 shutil.rmtree(out, ignore_errors=True)
                 shutil.copytree(flow, out)  # a restart continues its run's files
