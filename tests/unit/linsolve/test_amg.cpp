@@ -190,14 +190,13 @@ TEST(Amg, HierarchyCoarsensToADenseLevel)
     EXPECT_LT(amg.operator_complexity(), 3.0);
 }
 
-// Truncating P must keep each row's sum (so P interpolates constants exactly). For a matrix
-// with zero row sums (a Neumann graph Laplacian with a 25-point stencil whose weights fall off
-// like the SPH Laplacian's, exp(-r^2), so that P has small entries to drop) P 1 = (I - omega D^-1
-// A) 1 = 1, so A_c 1 = P^T A P 1 = 0: the coarse operator's row sums vanish to round-off with
-// truncation as without, and truncation makes the hierarchy no denser.
-TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
+/// Graph Laplacian of the m x m grid with the dense stencil w(d) = exp(-|d|^2), |dx|, |dy| <= 2
+/// (24 neighbours, weights falling off like the SPH Laplacian's), zero row sums (a Neumann
+/// problem), diagonal first as the PPE stores it. periodic: the grid wraps round, so the matrix is
+/// circulant and the spectrum of D^-1 A is the stencil's symbol, 1 - sum_d w(d) cos(theta . d) /
+/// sum_d w(d) at theta = 2 pi (p, q) / m, while the Gershgorin bound of D^-1 A is exactly 2.
+CsrMatrix dense_laplacian(Index m, bool periodic)
 {
-    const Index m = 64;
     CsrMatrix a;
     a.rows = a.columns = m * m;
     for (Index y = 0; y < m; ++y)
@@ -208,14 +207,20 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
             for (Index dy = -2; dy <= 2; ++dy)
                 for (Index dx = -2; dx <= 2; ++dx)
                 {
-                    const Index xx = x + dx, yy = y + dy;
+                    Index xx = x + dx, yy = y + dy;
+                    if (periodic)
+                    {
+                        xx = (xx + m) % m;
+                        yy = (yy + m) % m;
+                    }
                     if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= m || yy >= m)
                         continue;
                     const Real w = std::exp(-static_cast<Real>(dx * dx + dy * dy));
                     row.emplace_back(yy * m + xx, -w);
                     diagonal += w;
                 }
-            row.emplace_back(y * m + x, diagonal);
+            a.cols.push_back(y * m + x);
+            a.values.push_back(diagonal);
             for (const auto& [c, v] : row)
             {
                 a.cols.push_back(c);
@@ -223,6 +228,17 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
             }
             a.offsets.push_back(static_cast<Index>(a.cols.size()));
         }
+    return a;
+}
+
+// Truncating P must keep each row's sum (so P interpolates constants exactly). For a matrix
+// with zero row sums (a Neumann graph Laplacian with a 25-point stencil whose weights fall off
+// like the SPH Laplacian's, exp(-r^2), so that P has small entries to drop) P 1 = (I - omega D^-1
+// A) 1 = 1, so A_c 1 = P^T A P 1 = 0: the coarse operator's row sums vanish to round-off with
+// truncation as without, and truncation makes the hierarchy no denser.
+TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
+{
+    const CsrMatrix a = dense_laplacian(64, false);
     isph::linsolve::AmgOptions whole;
     whole.truncation = 0;
     // A threshold that drops entries of this stencil's P (with omega from the estimated rho its
@@ -248,41 +264,6 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
     EXPECT_LT(h1.level_operator(1).nonzeros(), h0.level_operator(1).nonzeros());
 }
 
-/// Graph Laplacian of the periodic m x m grid with the dense stencil w(d) = exp(-|d|^2), |dx|,
-/// |dy| <= 2 (24 neighbours, weights falling off like the SPH Laplacian's): zero row sums, so the
-/// Gershgorin bound of D^-1 A is exactly 2, while its spectrum is the stencil's symbol,
-/// 1 - sum_d w(d) cos(theta . d) / sum_d w(d) at theta = 2 pi (p, q) / m.
-CsrMatrix periodic_dense_laplacian(Index m)
-{
-    CsrMatrix a;
-    a.rows = a.columns = m * m;
-    for (Index y = 0; y < m; ++y)
-        for (Index x = 0; x < m; ++x)
-        {
-            Real diagonal = 0;
-            std::vector<std::pair<Index, Real>> row;
-            for (Index dy = -2; dy <= 2; ++dy)
-                for (Index dx = -2; dx <= 2; ++dx)
-                {
-                    if (dx == 0 && dy == 0)
-                        continue;
-                    const Index xx = (x + dx + m) % m, yy = (y + dy + m) % m;
-                    const Real w = std::exp(-static_cast<Real>(dx * dx + dy * dy));
-                    row.emplace_back(yy * m + xx, -w);
-                    diagonal += w;
-                }
-            a.cols.push_back(y * m + x); // diagonal first, as the PPE stores it
-            a.values.push_back(diagonal);
-            for (const auto& [c, v] : row)
-            {
-                a.cols.push_back(c);
-                a.values.push_back(v);
-            }
-            a.offsets.push_back(static_cast<Index>(a.cols.size()));
-        }
-    return a;
-}
-
 // The prolongator is smoothed with omega = (4/3) / rho(D^-1 A) (Vanek, Mandel & Brezina 1996).
 // On a dense stencil the Gershgorin bound (2 here) lies far above rho, so the hierarchy estimates
 // rho by Arnoldi steps. Against the symbol's exact maximum: the matrix is symmetric with a
@@ -293,7 +274,7 @@ CsrMatrix periodic_dense_laplacian(Index m)
 TEST(Amg, SpectralRadiusEstimateMatchesTheStencilsSymbol)
 {
     const Index m = 64;
-    const CsrMatrix a = periodic_dense_laplacian(m);
+    const CsrMatrix a = dense_laplacian(m, true);
     Real rho = 0, weights = 0;
     for (Index dy = -2; dy <= 2; ++dy)
         for (Index dx = -2; dx <= 2; ++dx)
