@@ -46,7 +46,7 @@ struct AmgOptions
     /// rho is estimated on each level by this many Arnoldi steps (the largest Ritz value,
     /// capped by the Gershgorin bound); 0 takes the Gershgorin bound itself, max_i sum_j |a_ij| /
     /// |a_ii|, which on the PPE's dense SPH stencils lies far above rho (2.3-3.6 against 1.6 on
-    /// 3D systems, set by a few wall rows) and under-smooths P: BiCGSTAB then takes 1.4x the
+    /// 3D systems, set by a few wall rows) and under-smooths P: BiCGSTAB then takes 1.3-1.4x the
     /// iterations (docs/linsolve.md, "AMG").
     int spectral_radius_iterations = 12;
     /// Prolongator truncation: entries of a row of P below this times the row's largest |p_ij|
