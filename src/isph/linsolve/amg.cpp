@@ -436,8 +436,9 @@ template <class F> Real deterministic_sum(Index n, Index work, F&& f)
 /// `steps` Arnoldi steps (modified Gram-Schmidt) from a fixed start vector with every entry
 /// non-zero (a hash of the row index in [0.5, 1.5) with alternating sign, so that both smooth and
 /// oscillating modes are in it). Arnoldi rather than the power method: on the PPE matrices the
-/// power iterate is still 5 % low after 30 products (1.53 against 1.60 on a 3D system of 0.8 M
-/// rows), Arnoldi's largest Ritz value is within ~1 % after 12 (docs/linsolve.md, "AMG"). Capped
+/// power iterate is still 5 % low after 30 products (1.53 against 1.61 on a 3D system of 0.8 M
+/// rows), Arnoldi's largest Ritz value 4 % low after 12 steps and 1 % after 16 (docs/linsolve.md,
+/// "AMG"); omega is insensitive to a few per cent of rho. Capped
 /// by the Gershgorin bound. Same bits for any thread count (row-wise products, deterministic_sum;
 /// the small Hessenberg problem is solved on the calling thread).
 template <class Matrix>

@@ -268,9 +268,10 @@ TEST(Amg, TruncatedProlongatorKeepsConstantsExact)
 // On a dense stencil the Gershgorin bound (2 here) lies far above rho, so the hierarchy estimates
 // rho by Arnoldi steps. Against the symbol's exact maximum: the matrix is symmetric with a
 // constant diagonal, so D^-1 A is symmetric and its Ritz values lie inside its spectrum (the
-// estimate cannot exceed rho); 12 steps must come within 2 % below it (an omega 2 % high is
-// inside the flat part of the optimum: the replayed 3D PPE systems take the same iterations
-// for weights within +-10 % of 4/3, docs/linsolve.md).
+// estimate cannot exceed rho); 12 steps must come within 2 % below it. The 2 % is a bound on
+// the damping's error well inside what was measured: on the replayed 3D PPE systems, omega from
+// 12 to 24 Arnoldi steps (rho 1.55-1.61) all take 3-7 iterations fewer from zero than the
+// Gershgorin bound's omega, a third to a half smaller (docs/linsolve.md, "The smoothing's omega").
 TEST(Amg, SpectralRadiusEstimateMatchesTheStencilsSymbol)
 {
     const Index m = 64;
