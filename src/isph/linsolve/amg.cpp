@@ -440,7 +440,9 @@ template <class F> Real deterministic_sum(Index n, Index work, F&& f)
 /// rows), Arnoldi's largest Ritz value 4 % low after 12 steps and 1 % after 16 (docs/linsolve.md,
 /// "AMG"); omega is insensitive to a few per cent of rho. Capped
 /// by the Gershgorin bound. Same bits for any thread count (row-wise products, deterministic_sum;
-/// the small Hessenberg problem is solved on the calling thread).
+/// the small Hessenberg problem is solved on the calling thread by Eigen). The Arnoldi loop is
+/// written here rather than taken from an eigensolver library (ARPACK, Spectra) because the
+/// hierarchy must not depend on the thread count, which needs these fixed-block reductions.
 template <class Matrix>
 Real arnoldi_spectral_radius(const Matrix& a, const std::vector<Real>& inv_diag, int steps,
                              Real bound)
